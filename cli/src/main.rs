@@ -1,0 +1,63 @@
+//! `granular`: check and run scenarios, benchmark the engine, and compute soil-mechanics
+//! predictions. Bad input exits with code 2 and a message naming the key, the value and what was
+//! expected; failures of a run exit with code 1.
+
+mod bench;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// The granular command-line tool.
+#[derive(Parser)]
+#[command(
+    name = "granular",
+    version,
+    about = "2D DEM for earthmoving and tillage tools"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Time the engine on a standard system (particle-steps per second).
+    Bench(bench::BenchArgs),
+}
+
+/// An error of a command: bad input (exit 2) or a failure while running (exit 1).
+#[derive(Debug)]
+pub enum CliError {
+    /// The user's input is invalid.
+    Input(String),
+    /// Something failed while running.
+    Run(String),
+}
+
+impl From<granular_core::error::GranularError> for CliError {
+    fn from(e: granular_core::error::GranularError) -> Self {
+        use granular_core::error::GranularError as G;
+        match e {
+            G::InvalidParameter { .. } | G::Unknown { .. } => CliError::Input(e.to_string()),
+            _ => CliError::Run(e.to_string()),
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Bench(args) => bench::run(&args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(CliError::Input(m)) => {
+            eprintln!("error: {m}");
+            ExitCode::from(2)
+        }
+        Err(CliError::Run(m)) => {
+            eprintln!("error: {m}");
+            ExitCode::from(1)
+        }
+    }
+}

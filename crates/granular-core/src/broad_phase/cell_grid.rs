@@ -1,0 +1,195 @@
+//! The cell grid and the neighbour-list rebuild.
+
+use crate::body::PebbleSet;
+use crate::contact::store::{carry_rows, ContactStore, PairSlot, WallSlot};
+use crate::math::{Real, Vec2};
+use crate::narrow_phase::element_distance;
+use crate::wall::WallSet;
+use rayon::prelude::*;
+
+/// Pebbles per parallel work item when building rows.
+const ROW_CHUNK: usize = 512;
+
+/// Whether a pebble or a wall may have moved far enough for a pair to come into contact that is
+/// not in the list: 2 max|dx_pebble| > skin, or max|dx_pebble| + max|dx_wall| > skin.
+pub fn needs_rebuild(store: &ContactStore, pebbles: &PebbleSet, walls: &WallSet) -> bool {
+    if store.stale || store.pos_at_build.len() != pebbles.len() {
+        return true;
+    }
+    let max_pebble = pebbles
+        .pos
+        .par_iter()
+        .zip(store.pos_at_build.par_iter())
+        .with_min_len(4096)
+        .map(|(p, q)| (p - q).norm_squared())
+        .reduce(|| 0.0, Real::max)
+        .sqrt();
+    let mut max_wall: Real = 0.0;
+    for (k, b) in walls.bodies.iter().enumerate() {
+        let Some(&(pos0, angle0)) = store.wall_pose_at_build.get(k) else {
+            return true;
+        };
+        let extent = walls
+            .elements
+            .iter()
+            .filter(|e| e.body as usize == k)
+            .map(|e| e.local.extent())
+            .fold(0.0, Real::max);
+        max_wall = max_wall.max((b.pos - pos0).norm() + (b.angle - angle0).abs() * extent);
+    }
+    2.0 * max_pebble > store.skin || max_pebble + max_wall > store.skin
+}
+
+/// Rebuilds the neighbour lists, carrying the contact histories over.
+pub fn rebuild(store: &mut ContactStore, pebbles: &PebbleSet, walls: &WallSet) {
+    let n = pebbles.len();
+    let skin = store.skin;
+    let r_max = pebbles.radius.iter().copied().fold(0.0, Real::max);
+    let cell = (2.0 * r_max + skin).max(1e-12);
+    let (mut lo, mut hi) = (
+        Vec2::repeat(Real::INFINITY),
+        Vec2::repeat(Real::NEG_INFINITY),
+    );
+    for p in &pebbles.pos {
+        lo = lo.inf(p);
+        hi = hi.sup(p);
+    }
+    if n == 0 {
+        lo = Vec2::zeros();
+        hi = Vec2::zeros();
+    }
+    // Cap the number of cells near 2N so that a few far-flung pebbles cannot blow the grid up.
+    let mut cell = cell;
+    let span = hi - lo;
+    while ((span.x / cell).floor() + 1.0) * ((span.y / cell).floor() + 1.0) > (2 * n + 16) as Real {
+        cell *= 1.5;
+    }
+    let nx = (span.x / cell).floor() as usize + 1;
+    let ny = (span.y / cell).floor() as usize + 1;
+    let cell_of = |p: &Vec2| -> (usize, usize) {
+        let cx = (((p.x - lo.x) / cell) as usize).min(nx - 1);
+        let cy = (((p.y - lo.y) / cell) as usize).min(ny - 1);
+        (cx, cy)
+    };
+    // Counting sort of pebbles by cell (stable: ascending pebble index within a cell).
+    let mut cell_start = vec![0u32; nx * ny + 1];
+    let cells: Vec<u32> = pebbles
+        .pos
+        .iter()
+        .map(|p| {
+            let (cx, cy) = cell_of(p);
+            (cy * nx + cx) as u32
+        })
+        .collect();
+    for &c in &cells {
+        cell_start[c as usize + 1] += 1;
+    }
+    for c in 0..nx * ny {
+        cell_start[c + 1] += cell_start[c];
+    }
+    let mut fill = cell_start.clone();
+    let mut sorted = vec![0u32; n];
+    for (i, &c) in cells.iter().enumerate() {
+        sorted[fill[c as usize] as usize] = i as u32;
+        fill[c as usize] += 1;
+    }
+
+    // Rows of pebble chunks, built in parallel and concatenated in order.
+    let pos = &pebbles.pos;
+    let radius = &pebbles.radius;
+    let body = &pebbles.body;
+    let chunks: Vec<(Vec<u32>, Vec<u32>)> = (0..n.div_ceil(ROW_CHUNK))
+        .into_par_iter()
+        .map(|c| {
+            let mut counts = Vec::with_capacity(ROW_CHUNK);
+            let mut others = Vec::with_capacity(ROW_CHUNK * 4);
+            let mut row = Vec::with_capacity(16);
+            for i in c * ROW_CHUNK..((c + 1) * ROW_CHUNK).min(n) {
+                row.clear();
+                let (cx, cy) = cell_of(&pos[i]);
+                for gy in cy.saturating_sub(1)..(cy + 2).min(ny) {
+                    for gx in cx.saturating_sub(1)..(cx + 2).min(nx) {
+                        let g = gy * nx + gx;
+                        for &j in &sorted[cell_start[g] as usize..cell_start[g + 1] as usize] {
+                            let j = j as usize;
+                            if j <= i || body[j] == body[i] {
+                                continue;
+                            }
+                            let reach = radius[i] + radius[j] + skin;
+                            if (pos[j] - pos[i]).norm_squared() < reach * reach {
+                                row.push(j as u32);
+                            }
+                        }
+                    }
+                }
+                row.sort_unstable();
+                counts.push(row.len() as u32);
+                others.extend_from_slice(&row);
+            }
+            (counts, others)
+        })
+        .collect();
+    let mut start = Vec::with_capacity(n + 1);
+    start.push(0u32);
+    let mut slots: Vec<PairSlot> = Vec::with_capacity(chunks.iter().map(|c| c.1.len()).sum());
+    for (counts, others) in &chunks {
+        for &k in counts {
+            start.push(start.last().unwrap() + k);
+        }
+        slots.extend(others.iter().map(|&j| PairSlot {
+            other: j,
+            ..Default::default()
+        }));
+    }
+    let old = std::mem::take(&mut store.pairs);
+    carry_rows(
+        &old.start,
+        &old.slots,
+        &start,
+        &mut slots,
+        |s| s.other,
+        |a, b| b.history = a.history,
+    );
+    store.pairs.start = start;
+    store.pairs.slots = slots;
+    store.pairs.build_lower(n);
+
+    // Wall candidates: elements within r + skin of the pebble (either side).
+    let elements = &walls.elements;
+    let rows: Vec<Vec<u32>> = (0..n)
+        .into_par_iter()
+        .with_min_len(ROW_CHUNK)
+        .map(|i| {
+            (0..elements.len())
+                .filter(|&e| element_distance(&elements[e], pos[i]) < radius[i] + skin)
+                .map(|e| e as u32)
+                .collect()
+        })
+        .collect();
+    let mut wstart = Vec::with_capacity(n + 1);
+    wstart.push(0u32);
+    let mut wslots = Vec::new();
+    for row in &rows {
+        wslots.extend(row.iter().map(|&e| WallSlot {
+            element: e,
+            ..Default::default()
+        }));
+        wstart.push(wslots.len() as u32);
+    }
+    let old = std::mem::take(&mut store.walls);
+    carry_rows(
+        &old.start,
+        &old.slots,
+        &wstart,
+        &mut wslots,
+        |s| s.element,
+        |a, b| b.history = a.history,
+    );
+    store.walls.start = wstart;
+    store.walls.slots = wslots;
+
+    store.pos_at_build = pebbles.pos.clone();
+    store.wall_pose_at_build = walls.bodies.iter().map(|b| (b.pos, b.angle)).collect();
+    store.rebuilds += 1;
+    store.stale = false;
+}

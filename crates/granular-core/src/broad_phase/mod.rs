@@ -1,0 +1,6 @@
+//! Broad phase: a uniform cell grid (counting sort of pebbles by cell) that builds the Verlet
+//! neighbour list with a skin in O(N) for polydisperse systems, and the disk-wall candidate lists.
+
+pub mod cell_grid;
+
+pub use cell_grid::{needs_rebuild, rebuild};

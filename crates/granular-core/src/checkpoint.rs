@@ -1,0 +1,74 @@
+//! Checkpoints: the complete state (contact histories included), serialized with bincode and
+//! written atomically (temporary file, then rename), so a run continues bitwise as if it had
+//! never stopped.
+
+use crate::error::{GranularError, Result};
+use crate::state::State;
+use std::io::Write;
+use std::path::Path;
+
+/// Format tag written before the state.
+const MAGIC: &[u8; 8] = b"GRNCKPT1";
+
+/// Writes `bytes` to `path` atomically.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let io = |e: std::io::Error| GranularError::Io {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    };
+    let tmp = path.with_extension(format!(
+        "{}.tmp{}",
+        path.extension().and_then(|e| e.to_str()).unwrap_or(""),
+        std::process::id()
+    ));
+    {
+        let mut f = std::fs::File::create(&tmp).map_err(io)?;
+        f.write_all(bytes).map_err(io)?;
+        f.sync_all().map_err(io)?;
+    }
+    std::fs::rename(&tmp, path).map_err(io)
+}
+
+/// Serializes a state.
+pub fn to_bytes(state: &State) -> Result<Vec<u8>> {
+    let mut out = MAGIC.to_vec();
+    bincode::serialize_into(&mut out, state).map_err(|e| GranularError::Io {
+        path: "<checkpoint>".into(),
+        message: e.to_string(),
+    })?;
+    Ok(out)
+}
+
+/// Deserializes a state.
+pub fn from_bytes(bytes: &[u8]) -> Result<State> {
+    if bytes.len() < MAGIC.len() || &bytes[..MAGIC.len()] != MAGIC {
+        return Err(GranularError::Io {
+            path: "<checkpoint>".into(),
+            message: "not a granular checkpoint".into(),
+        });
+    }
+    bincode::deserialize(&bytes[MAGIC.len()..]).map_err(|e| GranularError::Io {
+        path: "<checkpoint>".into(),
+        message: format!("corrupt checkpoint: {e}"),
+    })
+}
+
+/// Saves a checkpoint atomically.
+pub fn save(state: &State, path: &Path) -> Result<()> {
+    write_atomic(path, &to_bytes(state)?)
+}
+
+/// Loads a checkpoint.
+pub fn load(path: &Path) -> Result<State> {
+    let bytes = std::fs::read(path).map_err(|e| GranularError::Io {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })?;
+    from_bytes(&bytes).map_err(|e| match e {
+        GranularError::Io { message, .. } => GranularError::Io {
+            path: path.display().to_string(),
+            message,
+        },
+        other => other,
+    })
+}

@@ -1,0 +1,151 @@
+//! The contact response shared by every law: elastic normal force from the law, incremental
+//! shear force with Coulomb slip (PFC Eq. B.31-B.35), optional viscous normal/shear dashpots given
+//! as critical damping ratios (Cundall's dashpots, App. B.4), optional linear rolling resistance
+//! (PFC's `rrlinear`: kr = ks R^2, |Mr| <= mu_r R Fn). Plain data in, plain data out, so a GPU
+//! kernel can mirror it line by line.
+//!
+//! Conventions: the "receiver" is the body whose force is returned. `n` points from the other
+//! entity to the receiver, `t = perp(n)`. `vn`, `vt` are the receiver's velocity relative to the
+//! other entity at the contact point (vn > 0: separating). Forces are on the receiver.
+
+use super::law::{ContactGeometry, LawKind};
+use super::PairParams;
+use crate::math::Real;
+use serde::{Deserialize, Serialize};
+
+/// Kinematics of one contact at the current step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactKinematics {
+    /// Geometry (overlap, Hertz radius).
+    pub geometry: ContactGeometry,
+    /// Relative normal velocity (> 0 separating) [m/s].
+    pub normal_velocity: Real,
+    /// Relative tangential velocity along t [m/s].
+    pub tangential_velocity: Real,
+    /// Receiver's angular velocity minus the other's [rad/s].
+    pub relative_spin: Real,
+    /// Rolling radius R = 1 / (1/Ri + 1/Rj) (Ri on a wall) [m].
+    pub rolling_radius: Real,
+    /// Effective mass m* = mi mj / (mi + mj) (mi on a wall) [kg].
+    pub effective_mass: Real,
+    /// Time step [s].
+    pub dt: Real,
+}
+
+/// The persistent state of one contact (PFC's incremental shear force). A bond (later issue) adds
+/// its own fields next to these.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct ContactHistory {
+    /// Elastic shear force on the receiver along t [N].
+    pub shear_force: Real,
+    /// Elastic rolling moment on the receiver [N m].
+    pub rolling_moment: Real,
+}
+
+/// What a contact does this step.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ContactResponse {
+    /// Total normal force on the receiver along n (elastic + dashpot) [N].
+    pub normal_force: Real,
+    /// Total shear force on the receiver along t (elastic + dashpot) [N].
+    pub shear_force: Real,
+    /// Rolling-resistance moment on the receiver [N m].
+    pub rolling_moment: Real,
+    /// Elastic energy stored now (normal + shear + rolling) [J].
+    pub strain_energy: Real,
+    /// The normal spring's part of `strain_energy` [J].
+    pub normal_strain_energy: Real,
+    /// Energy dissipated by Coulomb slip (and rolling slip) this step [J].
+    pub slip_work: Real,
+    /// Energy dissipated by the dashpots this step [J].
+    pub damping_work: Real,
+    /// Normal tangent stiffness [N/m].
+    pub normal_stiffness: Real,
+    /// Shear stiffness [N/m].
+    pub shear_stiffness: Real,
+    /// Whether the contact slid this step.
+    pub sliding: bool,
+}
+
+/// Computes the contact response and updates the history. Only called for overlap > 0.
+#[inline(always)]
+pub fn contact_response(
+    p: &PairParams,
+    law: LawKind,
+    k: &ContactKinematics,
+    h: &mut ContactHistory,
+) -> ContactResponse {
+    let normal = law.normal(p, &k.geometry);
+    let ks = law.shear_stiffness(p, &k.geometry, normal.force);
+    let dt = k.dt;
+
+    // Incremental shear force with the Coulomb limit on the elastic normal force.
+    let shear_old = h.shear_force;
+    let shear_trial = shear_old - ks * k.tangential_velocity * dt;
+    let shear_limit = p.friction * normal.force;
+    let sliding = shear_trial.abs() > shear_limit;
+    let shear_new = if sliding {
+        shear_limit.copysign(shear_trial)
+    } else {
+        shear_trial
+    };
+    let mut slip_work = if sliding && ks > 0.0 {
+        -0.5 * (shear_old + shear_new) * (shear_new - shear_trial) / ks
+    } else {
+        0.0
+    };
+    h.shear_force = shear_new;
+    let mut strain_energy = normal.strain_energy;
+    if ks > 0.0 {
+        strain_energy += 0.5 * shear_new * shear_new / ks;
+    }
+
+    // Dashpots (critical damping ratios); the shear dashpot is off while sliding (PFC).
+    let normal_damping =
+        2.0 * p.normal_damping * (k.effective_mass * normal.tangent_stiffness).sqrt();
+    let mut normal_force = normal.force - normal_damping * k.normal_velocity;
+    if p.no_tension && normal_force < 0.0 {
+        normal_force = 0.0;
+    }
+    let mut shear_force = shear_new;
+    if !sliding && p.shear_damping > 0.0 {
+        let shear_damping = 2.0 * p.shear_damping * (k.effective_mass * ks).sqrt();
+        shear_force -= shear_damping * k.tangential_velocity;
+    }
+    let damping_work = -((normal_force - normal.force) * k.normal_velocity
+        + (shear_force - shear_new) * k.tangential_velocity)
+        * dt;
+
+    // Rolling resistance (linear, PFC rrlinear).
+    let mut rolling_moment = 0.0;
+    if p.rolling_friction > 0.0 {
+        let kr = ks * k.rolling_radius * k.rolling_radius;
+        let moment_old = h.rolling_moment;
+        let moment_trial = moment_old - kr * k.relative_spin * dt;
+        let moment_limit = p.rolling_friction * k.rolling_radius * normal.force;
+        let moment_new = if moment_trial.abs() > moment_limit {
+            moment_limit.copysign(moment_trial)
+        } else {
+            moment_trial
+        };
+        if kr > 0.0 {
+            slip_work += -0.5 * (moment_old + moment_new) * (moment_new - moment_trial) / kr;
+            strain_energy += 0.5 * moment_new * moment_new / kr;
+        }
+        h.rolling_moment = moment_new;
+        rolling_moment = moment_new;
+    }
+
+    ContactResponse {
+        normal_force,
+        shear_force,
+        rolling_moment,
+        strain_energy,
+        normal_strain_energy: normal.strain_energy,
+        slip_work,
+        damping_work,
+        normal_stiffness: normal.tangent_stiffness,
+        shear_stiffness: ks,
+        sliding,
+    }
+}

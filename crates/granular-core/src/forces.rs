@@ -1,0 +1,230 @@
+//! The force stage: every candidate pair's contact response, computed into the pair's own slot
+//! (in parallel over fixed chunks of pebbles), then gathered per pebble in partner order. No float
+//! is ever accumulated in thread-arrival order, so results are bitwise identical for any number of
+//! threads.
+
+use crate::body::{BodySet, PebbleSet};
+use crate::contact::store::{PairSlot, WallSlot};
+use crate::contact::{
+    contact_response, ContactGeometry, ContactHistory, ContactKinematics, ContactStore,
+    MaterialTable,
+};
+use crate::math::{cross, omega_cross, perp, Real, Vec2};
+use crate::narrow_phase::wall_hit;
+use crate::wall::WallSet;
+use rayon::prelude::*;
+
+/// Pebbles per parallel work item.
+pub const CHUNK: usize = 256;
+
+/// What one pebble's own contacts produced this step.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PebbleAccum {
+    /// Sum of the forces of the pebble's own row (pairs with larger partners, and walls) [N].
+    pub force: Vec2,
+    /// Sum of their moments about the pebble centre [N m].
+    pub torque: Real,
+    /// Normal strain energy of the row's contacts [J].
+    pub strain_normal: Real,
+    /// Shear and rolling strain energy [J].
+    pub strain_shear: Real,
+    /// Slip work at particle-particle contacts this step [J].
+    pub slip_particle: Real,
+    /// Slip work at particle-wall contacts this step [J].
+    pub slip_wall: Real,
+    /// Dashpot work this step [J].
+    pub damping: Real,
+}
+
+fn split_rows<'a, T>(mut slice: &'a mut [T], start: &[u32], n: usize) -> Vec<&'a mut [T]> {
+    let mut out = Vec::with_capacity(n.div_ceil(CHUNK));
+    let mut offset = 0usize;
+    for c in 0..n.div_ceil(CHUNK) {
+        let end = start[((c + 1) * CHUNK).min(n)] as usize;
+        let (head, tail) = slice.split_at_mut(end - offset);
+        out.push(head);
+        slice = tail;
+        offset = end;
+    }
+    out
+}
+
+/// Computes every contact and each pebble's own-row sums into `accum`.
+pub fn compute_forces(
+    pebbles: &PebbleSet,
+    bodies: &BodySet,
+    materials: &MaterialTable,
+    walls: &WallSet,
+    store: &mut ContactStore,
+    dt: Real,
+    accum: &mut Vec<PebbleAccum>,
+) {
+    let n = pebbles.len();
+    accum.clear();
+    accum.resize(n, PebbleAccum::default());
+    let pair_start = &store.pairs.start;
+    let wall_start = &store.walls.start;
+    let pair_chunks = split_rows(&mut store.pairs.slots, pair_start, n);
+    let wall_chunks = split_rows(&mut store.walls.slots, wall_start, n);
+    accum
+        .par_chunks_mut(CHUNK)
+        .zip(pair_chunks.into_par_iter())
+        .zip(wall_chunks.into_par_iter())
+        .enumerate()
+        .for_each(|(c, ((acc, pair_slots), wall_slots))| {
+            let first = c * CHUNK;
+            let pair_base = pair_start[first] as usize;
+            let wall_base = wall_start[first] as usize;
+            for (k, a) in acc.iter_mut().enumerate() {
+                let i = first + k;
+                let rows =
+                    pair_start[i] as usize - pair_base..pair_start[i + 1] as usize - pair_base;
+                for slot in &mut pair_slots[rows] {
+                    pair_contact(pebbles, bodies, materials, dt, i, slot, a);
+                }
+                let rows =
+                    wall_start[i] as usize - wall_base..wall_start[i + 1] as usize - wall_base;
+                for slot in &mut wall_slots[rows] {
+                    wall_contact(pebbles, bodies, materials, walls, dt, i, slot, a);
+                }
+            }
+        });
+}
+
+#[inline(always)]
+fn pair_contact(
+    pebbles: &PebbleSet,
+    bodies: &BodySet,
+    materials: &MaterialTable,
+    dt: Real,
+    i: usize,
+    slot: &mut PairSlot,
+    a: &mut PebbleAccum,
+) {
+    let j = slot.other as usize;
+    let (ri, rj) = (pebbles.radius[i], pebbles.radius[j]);
+    let d = pebbles.pos[i] - pebbles.pos[j];
+    let dist2 = d.norm_squared();
+    let rsum = ri + rj;
+    if dist2 >= rsum * rsum {
+        slot.history = ContactHistory::default();
+        slot.force = Vec2::zeros();
+        slot.torque_other = 0.0;
+        return;
+    }
+    let dist = dist2.sqrt();
+    // Normal from j to i (the receiver); coincident centres get an arbitrary, fixed normal.
+    let n = if dist > 0.0 {
+        d / dist
+    } else {
+        Vec2::new(1.0, 0.0)
+    };
+    let overlap = rsum - dist;
+    let arm_i = -n * (ri - 0.5 * overlap);
+    let arm_j = n * (rj - 0.5 * overlap);
+    let (wi, wj) = (pebbles.omega[i], pebbles.omega[j]);
+    let v_rel = pebbles.vel[i] + omega_cross(wi, arm_i) - pebbles.vel[j] - omega_cross(wj, arm_j);
+    let t = perp(n);
+    let (mi, mj) = (
+        bodies.mass[pebbles.body[i] as usize],
+        bodies.mass[pebbles.body[j] as usize],
+    );
+    let kin = ContactKinematics {
+        geometry: ContactGeometry {
+            overlap,
+            hertz_radius: 2.0 * ri * rj / rsum,
+        },
+        normal_velocity: v_rel.dot(&n),
+        tangential_velocity: v_rel.dot(&t),
+        relative_spin: wi - wj,
+        rolling_radius: ri * rj / rsum,
+        effective_mass: mi * mj / (mi + mj),
+        dt,
+    };
+    let p = materials.pair(pebbles.material[i], pebbles.material[j]);
+    let r = contact_response(p, p.law, &kin, &mut slot.history);
+    let f = r.normal_force * n + r.shear_force * t;
+    slot.force = f;
+    slot.torque_other = cross(arm_j, -f) - r.rolling_moment;
+    a.force += f;
+    a.torque += cross(arm_i, f) + r.rolling_moment;
+    a.strain_normal += r.normal_strain_energy;
+    a.strain_shear += r.strain_energy - r.normal_strain_energy;
+    a.slip_particle += r.slip_work;
+    a.damping += r.damping_work;
+}
+
+#[inline(always)]
+fn wall_contact(
+    pebbles: &PebbleSet,
+    bodies: &BodySet,
+    materials: &MaterialTable,
+    walls: &WallSet,
+    dt: Real,
+    i: usize,
+    slot: &mut WallSlot,
+    a: &mut PebbleAccum,
+) {
+    let ri = pebbles.radius[i];
+    let e = &walls.elements[slot.element as usize];
+    let Some(hit) = wall_hit(&walls.elements, slot.element as usize, pebbles.pos[i], ri) else {
+        slot.history = ContactHistory::default();
+        slot.force = Vec2::zeros();
+        slot.normal_stiffness = 0.0;
+        return;
+    };
+    let n = hit.normal;
+    let overlap = ri - hit.distance;
+    let arm = -n * (ri - 0.5 * overlap);
+    let point = pebbles.pos[i] + arm;
+    let wall = &walls.bodies[e.body as usize];
+    let wi = pebbles.omega[i];
+    let v_rel = pebbles.vel[i] + omega_cross(wi, arm) - wall.velocity_at(point);
+    let t = perp(n);
+    let kin = ContactKinematics {
+        geometry: ContactGeometry {
+            overlap,
+            hertz_radius: ri,
+        },
+        normal_velocity: v_rel.dot(&n),
+        tangential_velocity: v_rel.dot(&t),
+        relative_spin: wi - wall.omega,
+        rolling_radius: ri,
+        effective_mass: bodies.mass[pebbles.body[i] as usize],
+        dt,
+    };
+    let p = materials.pair(pebbles.material[i], e.material);
+    let r = contact_response(p, p.law, &kin, &mut slot.history);
+    let f = r.normal_force * n + r.shear_force * t;
+    slot.force = f;
+    slot.point = point;
+    slot.normal_stiffness = r.normal_stiffness;
+    a.force += f;
+    a.torque += cross(arm, f) + r.rolling_moment;
+    a.strain_normal += r.normal_strain_energy;
+    a.strain_shear += r.strain_energy - r.normal_strain_energy;
+    a.slip_wall += r.slip_work;
+    a.damping += r.damping_work;
+}
+
+/// Adds the lower-triangle contributions to each pebble's own-row sums, in partner order.
+pub fn gather(pebbles: &mut PebbleSet, store: &ContactStore, accum: &[PebbleAccum]) {
+    let pairs = &store.pairs;
+    (&mut pebbles.force, &mut pebbles.torque, accum)
+        .into_par_iter()
+        .with_min_len(CHUNK)
+        .enumerate()
+        .for_each(|(k, (force, torque, a))| {
+            let mut f = a.force;
+            let mut t = a.torque;
+            for &s in
+                &pairs.lower_slot[pairs.lower_start[k] as usize..pairs.lower_start[k + 1] as usize]
+            {
+                let slot = &pairs.slots[s as usize];
+                f -= slot.force;
+                t += slot.torque_other;
+            }
+            *force = f;
+            *torque = t;
+        });
+}

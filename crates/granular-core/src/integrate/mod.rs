@@ -1,0 +1,10 @@
+//! Integration: PFC's centred finite differences (leapfrog) with local or viscous damping for the
+//! bodies, the motion of wall bodies, and the critical time-step estimate.
+
+pub mod bodies;
+pub mod time_step;
+pub mod walls;
+
+pub use bodies::{integrate_bodies, BodyEnergy};
+pub use time_step::critical_time_step;
+pub use walls::{wall_stage, WallEnergy};

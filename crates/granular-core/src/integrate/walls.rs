@@ -1,0 +1,105 @@
+//! The wall stage: loads per part and body from the disk-wall slots, the motion of each wall
+//! body (prescribed, free, servo) by the same leapfrog as the particles, and the boundary work.
+
+use crate::contact::ContactStore;
+use crate::math::{cross, Real, Vec2};
+use crate::wall::{DofMode, Servo, WallSet};
+
+/// Boundary work of this step per wall body, [x, y] [J].
+pub type WallEnergy = Vec<[Real; 2]>;
+
+fn servo_velocity(servo: &Servo, force_along_axis: Real, stiffness: Real, dt: Real) -> Real {
+    // Stress of the wall on the material, compressive positive.
+    let stress = force_along_axis * servo.direction / (servo.length * servo.thickness);
+    let speed = if stiffness > 0.0 {
+        let gain = servo.relaxation * servo.length * servo.thickness / (stiffness * dt);
+        gain * (servo.target_stress - stress)
+    } else {
+        servo.max_speed
+    };
+    servo.direction * speed.clamp(-servo.max_speed, servo.max_speed)
+}
+
+/// Accumulates the loads, moves the wall bodies from t to t + dt and returns the boundary work.
+pub fn wall_stage(
+    walls: &mut WallSet,
+    store: &ContactStore,
+    gravity: Vec2,
+    time: Real,
+    dt: Real,
+) -> WallEnergy {
+    for p in &mut walls.parts {
+        p.force = Vec2::zeros();
+        p.moment = 0.0;
+    }
+    for b in &mut walls.bodies {
+        b.force = Vec2::zeros();
+        b.moment = 0.0;
+        b.contact_stiffness = 0.0;
+    }
+    // Loads, in slot order (fixed).
+    for slot in &store.walls.slots {
+        if slot.normal_stiffness == 0.0 {
+            continue;
+        }
+        let e = &walls.elements[slot.element as usize];
+        let body = &mut walls.bodies[e.body as usize];
+        let moment = cross(slot.point - body.pos, slot.force);
+        body.force += slot.force;
+        body.moment += moment;
+        body.contact_stiffness += slot.normal_stiffness;
+        let part = &mut walls.parts[e.part as usize];
+        part.force += slot.force;
+        part.moment += moment;
+    }
+    // New half-step velocities.
+    let mut new_velocity: Vec<(Vec2, Real)> = Vec::with_capacity(walls.bodies.len());
+    for b in &walls.bodies {
+        let prescribed = b.motion.profile.at(time + 0.5 * dt);
+        let reaction = -b.force;
+        let weight = if b.gravity {
+            b.mass * gravity
+        } else {
+            Vec2::zeros()
+        };
+        let axis = |mode: &DofMode, k: usize, v: Real| -> Real {
+            match mode {
+                DofMode::Prescribed => prescribed[k],
+                DofMode::Free => v + (reaction[k] + b.applied_force[k] + weight[k]) / b.mass * dt,
+                DofMode::Servo(s) => servo_velocity(s, b.force[k], b.contact_stiffness, dt),
+            }
+        };
+        let vx = axis(&b.motion.x, 0, b.vel.x);
+        let vy = axis(&b.motion.y, 1, b.vel.y);
+        let w = match b.motion.rotation {
+            DofMode::Free => b.omega + (-b.moment + b.applied_moment) / b.inertia * dt,
+            _ => prescribed[2],
+        };
+        new_velocity.push((Vec2::new(vx, vy), w));
+    }
+    // Boundary work with the mid-step wall velocity at each contact point.
+    let mut work: WallEnergy = vec![[0.0; 2]; walls.bodies.len()];
+    for slot in &store.walls.slots {
+        if slot.normal_stiffness == 0.0 {
+            continue;
+        }
+        let k = walls.elements[slot.element as usize].body as usize;
+        let b = &walls.bodies[k];
+        let (v_new, w_new) = new_velocity[k];
+        let v_mid = 0.5 * (b.vel + v_new)
+            + crate::math::omega_cross(0.5 * (b.omega + w_new), slot.point - b.pos);
+        work[k][0] += slot.force.x * v_mid.x * dt;
+        work[k][1] += slot.force.y * v_mid.y * dt;
+    }
+    for (b, (v_new, w_new)) in walls.bodies.iter_mut().zip(new_velocity) {
+        b.vel_previous = b.vel;
+        b.omega_previous = b.omega;
+        b.vel = v_new;
+        b.omega = w_new;
+        b.pos += v_new * dt;
+        b.displacement += v_new * dt;
+        b.angle += w_new * dt;
+    }
+    walls.update_world();
+    work
+}

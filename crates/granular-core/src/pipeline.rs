@@ -1,0 +1,209 @@
+//! The CPU pipeline: stateless apart from scratch memory; `step` takes the state it advances.
+//!
+//! One step: pebble kinematics -> (rebuild the neighbour list if needed) -> forces into contact
+//! slots -> gather per pebble -> bodies: sum, damp, leapfrog -> walls: loads, motion, boundary
+//! work -> energy ledger.
+
+use crate::broad_phase;
+use crate::error::{GranularError, Result};
+use crate::forces::{compute_forces, gather, PebbleAccum, CHUNK};
+use crate::integrate::{critical_time_step, integrate_bodies, wall_stage};
+use crate::math::{deterministic_sum, Real};
+use crate::state::{State, TimeStep};
+
+/// Scratch memory of the CPU pipeline.
+#[derive(Debug, Default)]
+pub struct CpuPipeline {
+    accum: Vec<PebbleAccum>,
+}
+
+/// What a call to `step` did.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct StepReport {
+    /// Steps taken in this call.
+    pub steps: u64,
+    /// Simulated time after the call [s].
+    pub time: Real,
+    /// Time step in use [s].
+    pub dt: Real,
+    /// Neighbour-list rebuilds so far.
+    pub rebuilds: u64,
+}
+
+impl CpuPipeline {
+    /// A pipeline with empty scratch.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Prepares a state for stepping: validates parameters, places the walls and pebbles,
+    /// sets the time step and checks a fixed step against the critical estimate.
+    pub fn prepare(&mut self, state: &mut State) -> Result<()> {
+        state.params.validate()?;
+        state.materials.resolve()?;
+        state.particles.update_pebble_kinematics();
+        state.walls.update_world();
+        state.contacts.skin = state.params.skin;
+        if broad_phase::needs_rebuild(&state.contacts, &state.particles.pebbles, &state.walls) {
+            broad_phase::rebuild(&mut state.contacts, &state.particles.pebbles, &state.walls);
+        }
+        if state.dt == 0.0 {
+            let critical = critical_time_step(
+                &state.particles,
+                &state.materials,
+                &state.walls,
+                &state.contacts,
+            );
+            state.dt = match state.params.time_step {
+                TimeStep::Fixed(dt) => {
+                    if dt > critical && !state.params.allow_unstable_time_step {
+                        return Err(GranularError::invalid(
+                            "time_step",
+                            dt,
+                            format!(
+                                "at most the critical estimate {critical:.6e} s (or set allow_unstable_time_step)"
+                            ),
+                        ));
+                    }
+                    dt
+                }
+                TimeStep::Auto { safety } => {
+                    if !critical.is_finite() {
+                        return Err(GranularError::invalid(
+                            "time_step",
+                            "auto",
+                            "particles to estimate it from (or a fixed time step)",
+                        ));
+                    }
+                    safety * critical
+                }
+            };
+        }
+        Ok(())
+    }
+
+    /// Advances the state by `n` steps.
+    pub fn step(&mut self, state: &mut State, n: u64) -> Result<StepReport> {
+        self.prepare(state)?;
+        for _ in 0..n {
+            self.single_step(state)?;
+        }
+        Ok(StepReport {
+            steps: n,
+            time: state.time,
+            dt: state.dt,
+            rebuilds: state.contacts.rebuilds,
+        })
+    }
+
+    fn single_step(&mut self, state: &mut State) -> Result<()> {
+        let params = state.params;
+        if let TimeStep::Auto { safety } = params.time_step {
+            if state.step % params.time_step_interval == 0 && state.step > 0 {
+                state.dt = safety
+                    * critical_time_step(
+                        &state.particles,
+                        &state.materials,
+                        &state.walls,
+                        &state.contacts,
+                    );
+            }
+        }
+        let dt = state.dt;
+        if broad_phase::needs_rebuild(&state.contacts, &state.particles.pebbles, &state.walls) {
+            broad_phase::rebuild(&mut state.contacts, &state.particles.pebbles, &state.walls);
+        }
+        compute_forces(
+            &state.particles.pebbles,
+            &state.particles.bodies,
+            &state.materials,
+            &state.walls,
+            &mut state.contacts,
+            dt,
+            &mut self.accum,
+        );
+        gather(&mut state.particles.pebbles, &state.contacts, &self.accum);
+        let kinetic_before = if params.track_energy && !state.energy.started {
+            Some(kinetic(state))
+        } else {
+            None
+        };
+        let body_energy =
+            integrate_bodies(&mut state.particles, params.gravity, params.damping, dt);
+        let wall_work = wall_stage(
+            &mut state.walls,
+            &state.contacts,
+            params.gravity,
+            state.time,
+            dt,
+        );
+        state.particles.update_pebble_kinematics();
+
+        if !body_energy.max_speed.is_finite() || body_energy.max_speed > 1e8 {
+            return Err(GranularError::Unstable {
+                step: state.step,
+                reason: format!("a body reached speed {:e} m/s", body_energy.max_speed),
+            });
+        }
+        if params.track_energy {
+            let accum = &self.accum;
+            let sums = deterministic_sum(accum.len(), 16 * CHUNK, |k| {
+                let a = &accum[k];
+                Sums([
+                    a.strain_normal,
+                    a.strain_shear,
+                    a.slip_particle,
+                    a.slip_wall,
+                    a.damping,
+                ])
+            });
+            let e = &mut state.energy;
+            if let Some(k0) = kinetic_before {
+                e.initial = sums.0[0] + sums.0[1] + k0;
+                e.started = true;
+            }
+            if e.boundary.len() != wall_work.len() {
+                e.boundary.resize(wall_work.len(), [0.0; 2]);
+            }
+            for (acc, w) in e.boundary.iter_mut().zip(&wall_work) {
+                acc[0] += w[0];
+                acc[1] += w[1];
+            }
+            e.strain_normal = sums.0[0];
+            e.strain_shear = sums.0[1];
+            e.friction_particle_particle += sums.0[2];
+            e.friction_particle_wall += sums.0[3];
+            e.damping_viscous += sums.0[4] + body_energy.damping_viscous;
+            e.damping_local += body_energy.damping_local;
+            e.body += body_energy.body_work;
+            e.kinetic_translation = body_energy.kinetic_translation;
+            e.kinetic_rotation = body_energy.kinetic_rotation;
+        }
+        state.time += dt;
+        state.step += 1;
+        Ok(())
+    }
+}
+
+fn kinetic(state: &State) -> Real {
+    let b = &state.particles.bodies;
+    (0..b.len())
+        .map(|k| {
+            0.5 * b.mass[k] * b.vel[k].norm_squared() + 0.5 * b.inertia[k] * b.omega[k].powi(2)
+        })
+        .sum()
+}
+
+#[derive(Clone, Copy, Default)]
+struct Sums([Real; 5]);
+
+impl std::ops::Add for Sums {
+    type Output = Sums;
+    fn add(self, o: Sums) -> Sums {
+        let mut r = self.0;
+        for k in 0..5 {
+            r[k] += o.0[k];
+        }
+        Sums(r)
+    }
+}

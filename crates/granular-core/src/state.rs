@@ -1,0 +1,182 @@
+//! The simulation state: every set the pipeline touches, apart from the stateless pipeline.
+
+use crate::body::{MassModel, Particles};
+use crate::contact::{ContactStore, MaterialTable};
+use crate::energy::EnergyLedger;
+use crate::error::{check_non_negative, check_positive, GranularError, Result};
+use crate::math::{Real, Vec2};
+use crate::wall::WallSet;
+use serde::{Deserialize, Serialize};
+
+/// How the time step is chosen.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum TimeStep {
+    /// A fixed step [s].
+    Fixed(Real),
+    /// PFC's critical-step estimate times a safety factor, re-evaluated as contacts change.
+    Auto {
+        /// Safety factor (PFC's default is 0.8).
+        safety: Real,
+    },
+}
+
+/// Damping applied to the bodies' equations of motion.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+pub struct BodyDamping {
+    /// PFC local non-viscous damping coefficient alpha (0 = none; the thesis uses 0.7).
+    pub local: Real,
+    /// Mass-proportional viscous damping rate c: F = -c m v, M = -c I omega [1/s].
+    pub viscous_rate: Real,
+}
+
+/// Global parameters of a simulation.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SimParams {
+    /// Gravity [m/s^2].
+    pub gravity: Vec2,
+    /// Time-step rule.
+    pub time_step: TimeStep,
+    /// Allow a fixed step above the critical estimate.
+    pub allow_unstable_time_step: bool,
+    /// Neighbour-list skin [m].
+    pub skin: Real,
+    /// Body damping.
+    pub damping: BodyDamping,
+    /// Mass model of the disks (thickness).
+    pub mass_model: MassModel,
+    /// Steps between re-evaluations of the automatic time step.
+    pub time_step_interval: u64,
+    /// Track the energy ledger (a few percent of run time).
+    pub track_energy: bool,
+}
+
+impl Default for SimParams {
+    fn default() -> Self {
+        SimParams {
+            gravity: Vec2::new(0.0, -9.81),
+            time_step: TimeStep::Auto { safety: 0.8 },
+            allow_unstable_time_step: false,
+            skin: 0.0,
+            damping: BodyDamping {
+                local: 0.7,
+                viscous_rate: 0.0,
+            },
+            mass_model: MassModel::Disk { thickness: 1.0 },
+            time_step_interval: 100,
+            track_energy: true,
+        }
+    }
+}
+
+impl SimParams {
+    /// Checks the parameters.
+    pub fn validate(&self) -> Result<()> {
+        crate::error::check_finite("gravity.x", self.gravity.x)?;
+        crate::error::check_finite("gravity.y", self.gravity.y)?;
+        match self.time_step {
+            TimeStep::Fixed(dt) => check_positive("time_step", dt)?,
+            TimeStep::Auto { safety } => {
+                if !(safety > 0.0 && safety <= 1.0) {
+                    return Err(GranularError::invalid(
+                        "safety_factor",
+                        safety,
+                        "0 < safety <= 1",
+                    ));
+                }
+            }
+        }
+        check_non_negative("skin", self.skin)?;
+        let alpha = self.damping.local;
+        if !(alpha.is_finite() && (0.0..1.0).contains(&alpha)) {
+            return Err(GranularError::invalid(
+                "local_damping",
+                alpha,
+                "0 <= alpha < 1",
+            ));
+        }
+        check_non_negative("viscous_damping_rate", self.damping.viscous_rate)?;
+        check_positive("thickness", self.mass_model.thickness())?;
+        if self.time_step_interval == 0 {
+            return Err(GranularError::invalid(
+                "time_step_interval",
+                0,
+                "at least 1 step",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Everything that defines a running simulation; a checkpoint is this, serialized.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct State {
+    /// Global parameters.
+    pub params: SimParams,
+    /// Materials and the pair table.
+    pub materials: MaterialTable,
+    /// Bodies and pebbles.
+    pub particles: Particles,
+    /// Walls.
+    pub walls: WallSet,
+    /// Contacts with their history.
+    pub contacts: ContactStore,
+    /// The energy ledger.
+    pub energy: EnergyLedger,
+    /// Simulated time [s].
+    pub time: Real,
+    /// Steps taken.
+    pub step: u64,
+    /// Current time step [s] (0 before the first estimate).
+    pub dt: Real,
+}
+
+impl State {
+    /// An empty state with the given parameters and materials.
+    pub fn new(params: SimParams, materials: MaterialTable) -> Result<Self> {
+        params.validate()?;
+        Ok(State {
+            params,
+            materials,
+            particles: Particles::default(),
+            walls: WallSet::default(),
+            contacts: ContactStore {
+                skin: params.skin,
+                stale: true,
+                ..Default::default()
+            },
+            energy: EnergyLedger::default(),
+            time: 0.0,
+            step: 0,
+            dt: 0.0,
+        })
+    }
+
+    /// A hash of the full dynamic state (positions, velocities, angles, contact histories, wall
+    /// poses, energies): equal hashes mean bitwise-equal runs.
+    pub fn state_hash(&self) -> u64 {
+        use std::hash::Hasher;
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        let b = &self.particles.bodies;
+        for k in 0..b.len() {
+            for v in [
+                b.pos[k].x, b.pos[k].y, b.vel[k].x, b.vel[k].y, b.angle[k], b.omega[k],
+            ] {
+                h.write_u64(v.to_bits());
+            }
+        }
+        for w in &self.walls.bodies {
+            for v in [w.pos.x, w.pos.y, w.angle, w.vel.x, w.vel.y, w.omega] {
+                h.write_u64(v.to_bits());
+            }
+        }
+        for v in [
+            self.time,
+            self.dt,
+            self.energy.boundary_total(),
+            self.energy.friction_particle_particle,
+        ] {
+            h.write_u64(v.to_bits());
+        }
+        h.finish()
+    }
+}

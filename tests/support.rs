@@ -1,0 +1,68 @@
+//! Shared helpers of the integration tests: small systems built in a few lines, and the list of
+//! backends every verification body runs on.
+#![allow(missing_docs)]
+
+use granular_core::prelude::*;
+
+/// The backends under test. The GPU backend joins this list in its own issue.
+pub fn backends() -> Vec<Box<dyn Backend>> {
+    vec![Box::new(CpuBackend::new(1).expect("thread pool"))]
+}
+
+/// A linear-law grain material with dashpot ratios.
+pub fn grain(kn: f64, ks: f64, mu: f64, beta_n: f64, beta_s: f64) -> Material {
+    let mut m = Material::linear("grain", 1000.0, kn, ks, mu);
+    m.normal_damping = beta_n;
+    m.shear_damping = beta_s;
+    m
+}
+
+/// A rigid wall material that leaves the stiffness to the grain (kn = ks = 0) with friction mu.
+pub fn steel(mu: f64) -> Material {
+    Material::linear("steel", 0.0, 0.0, 0.0, mu).as_rigid()
+}
+
+/// Parameters without gravity and damping and a fixed time step.
+pub fn quiet_params(dt: f64) -> SimParams {
+    SimParams {
+        gravity: Vec2::zeros(),
+        time_step: TimeStep::Fixed(dt),
+        damping: BodyDamping {
+            local: 0.0,
+            viscous_rate: 0.0,
+        },
+        skin: 1e-3,
+        ..SimParams::default()
+    }
+}
+
+/// A state with the grain and steel materials.
+pub fn state_with(params: SimParams, grain_material: Material, wall_mu: f64) -> State {
+    let table = MaterialTable::new(vec![grain_material, steel(wall_mu)], vec![]).unwrap();
+    State::new(params, table).unwrap()
+}
+
+/// Adds a fixed floor (active side up) spanning x in [-half, half] at y = 0.
+pub fn add_floor(state: &mut State, half: f64) {
+    let steel = state.materials.id("steel").unwrap();
+    let floor = state
+        .walls
+        .add_body("floor", Vec2::zeros(), WallMotion::fixed())
+        .unwrap();
+    state
+        .walls
+        .add_segment(
+            floor,
+            "top",
+            steel,
+            Vec2::new(half, 0.0),
+            Vec2::new(-half, 0.0),
+            false,
+        )
+        .unwrap();
+}
+
+/// Relative error.
+pub fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs()
+}
