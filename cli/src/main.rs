@@ -3,6 +3,8 @@
 //! expected; failures of a run exit with code 1.
 
 mod bench;
+mod plot;
+mod soil;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -23,6 +25,9 @@ struct Cli {
 enum Command {
     /// Time the engine on a standard system (particle-steps per second).
     Bench(bench::BenchArgs),
+    /// Classical soil-mechanics predictions for a blade (Rankine, Coulomb, Perumpral,
+    /// log-spiral, characteristics, dynamic), charts and slip-line fields.
+    Soil(soil::SoilArgs),
 }
 
 /// An error of a command: bad input (exit 2) or a failure while running (exit 1).
@@ -48,6 +53,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Bench(args) => bench::run(&args),
+        Command::Soil(args) => soil::run(&args).map_err(|e| CliError::Input(e.to_string())),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

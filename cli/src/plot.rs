@@ -1,0 +1,189 @@
+//! Small reusable PNG line-plot helper (plotters, pure Rust, bitmap backend).
+//!
+//! Text is rendered with `ab_glyph` from a TTF font found at run time (Debian package
+//! `fonts-dejavu-core`: /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf, or the path in the
+//! `GRANULAR_PLOT_FONT` environment variable). Files are written atomically (temp + rename).
+
+use plotters::prelude::*;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+/// One line series.
+#[derive(Debug, Clone)]
+pub struct Series {
+    /// Legend label; empty = not in the legend.
+    pub label: String,
+    /// (x, y) points.
+    pub points: Vec<(f64, f64)>,
+    /// RGB colour.
+    pub color: (u8, u8, u8),
+}
+
+/// Plotting error (one line).
+#[derive(Debug, thiserror::Error)]
+pub enum PlotError {
+    /// No usable font.
+    #[error("no TTF font for plot text: tried {0} (install fonts-dejavu-core or set GRANULAR_PLOT_FONT)")]
+    NoFont(String),
+    /// Nothing finite to plot.
+    #[error("plot '{0}' has no finite data")]
+    NoData(String),
+    /// Drawing failed.
+    #[error("plot drawing failed: {0}")]
+    Draw(String),
+    /// File I/O failed.
+    #[error("writing {path}: {err}")]
+    Io {
+        /// Target path.
+        path: String,
+        /// Cause.
+        err: std::io::Error,
+    },
+}
+
+/// A distinct colour for series `i`.
+pub fn palette(i: usize) -> (u8, u8, u8) {
+    const P: [(u8, u8, u8); 8] = [
+        (31, 119, 180),
+        (214, 39, 40),
+        (44, 160, 44),
+        (255, 127, 14),
+        (148, 103, 189),
+        (140, 86, 75),
+        (227, 119, 194),
+        (23, 190, 207),
+    ];
+    P[i % P.len()]
+}
+
+fn font_candidates() -> Vec<PathBuf> {
+    let mut v = Vec::new();
+    if let Ok(p) = std::env::var("GRANULAR_PLOT_FONT") {
+        v.push(PathBuf::from(p));
+    }
+    v.push("/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf".into());
+    v.push("/usr/share/fonts/TTF/DejaVuSans.ttf".into());
+    v.push("/usr/share/fonts/dejavu/DejaVuSans.ttf".into());
+    v
+}
+
+static FONT: OnceLock<Result<(), String>> = OnceLock::new();
+
+fn ensure_font() -> Result<(), PlotError> {
+    FONT.get_or_init(|| {
+        let cands = font_candidates();
+        for c in &cands {
+            if let Ok(bytes) = std::fs::read(c) {
+                let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+                if plotters::style::register_font("sans-serif", FontStyle::Normal, bytes).is_ok() {
+                    return Ok(());
+                }
+            }
+        }
+        Err(cands
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect::<Vec<_>>()
+            .join(", "))
+    })
+    .clone()
+    .map_err(PlotError::NoFont)
+}
+
+/// Write a PNG line plot (1000 x 700 px) of `series` to `path`, atomically.
+pub fn line_plot(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+) -> Result<(), PlotError> {
+    ensure_font()?;
+    let pts = series
+        .iter()
+        .flat_map(|s| s.points.iter())
+        .filter(|p| p.0.is_finite() && p.1.is_finite());
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
+    for &(x, y) in pts {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        y0 = y0.min(y);
+        y1 = y1.max(y);
+    }
+    if !(x0.is_finite() && y0.is_finite()) {
+        return Err(PlotError::NoData(title.to_string()));
+    }
+    let pad = |a: f64, b: f64| {
+        let d = if b > a {
+            0.05 * (b - a)
+        } else {
+            0.5 * a.abs().max(1.0)
+        };
+        (a - d, b + d)
+    };
+    let (x0, x1) = pad(x0, x1);
+    let (y0, y1) = pad(y0, y1);
+    // The encoder picks the format from the extension: keep ".png" on the temp file.
+    let fname = path
+        .file_name()
+        .map(|f| f.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp = path.with_file_name(format!(".{fname}.tmp.png"));
+    let draw = |e: &dyn std::fmt::Display| PlotError::Draw(e.to_string());
+    {
+        let root = BitMapBackend::new(&tmp, (1000, 700)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| draw(&e))?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 26))
+            .margin(15)
+            .x_label_area_size(50)
+            .y_label_area_size(70)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(|e| draw(&e))?;
+        chart
+            .configure_mesh()
+            .x_desc(x_label)
+            .y_desc(y_label)
+            .label_style(("sans-serif", 16))
+            .draw()
+            .map_err(|e| draw(&e))?;
+        let mut any_label = false;
+        for s in series {
+            let c = RGBColor(s.color.0, s.color.1, s.color.2);
+            let line = chart
+                .draw_series(LineSeries::new(
+                    s.points
+                        .iter()
+                        .copied()
+                        .filter(|p| p.0.is_finite() && p.1.is_finite()),
+                    c.stroke_width(2),
+                ))
+                .map_err(|e| draw(&e))?;
+            if !s.label.is_empty() {
+                any_label = true;
+                line.label(s.label.clone()).legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                });
+            }
+        }
+        if any_label {
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 16))
+                .draw()
+                .map_err(|e| draw(&e))?;
+        }
+        root.present().map_err(|e| draw(&e))?;
+    }
+    std::fs::rename(&tmp, path).map_err(|err| PlotError::Io {
+        path: path.display().to_string(),
+        err,
+    })
+}

@@ -1,0 +1,405 @@
+//! `granular soil ...`: soil-tool force models of the `soil-mech` crate.
+//!
+//! `granular soil METHOD [--phi DEG --delta DEG --alpha DEG --depth M --width M
+//! --density KG_M3 --cohesion PA --adhesion PA --surcharge PA --velocity M_S --heave M
+//! --k K] [--json]` with METHOD one of rankine, coulomb, perumpral, logspiral,
+//! characteristics, dynamic; `optimum-rake`, `chart`, `slip-lines`.
+
+use crate::plot::{line_plot, palette, PlotError, Series};
+use soil_mech::{
+    bohatier_nouguier, characteristics_with, coulomb_with_inertia, dimensionless_force,
+    optimum_rake_angle, perumpral_with_inertia, BladeForce, CharOptions, Method, SoilError,
+    SoilParams,
+};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Arguments of `granular soil`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct SoilArgs {
+    /// What to compute.
+    #[command(subcommand)]
+    pub cmd: SoilCmd,
+}
+
+/// Sub-commands of `granular soil`.
+#[derive(clap::Subcommand, Debug, Clone)]
+pub enum SoilCmd {
+    /// Rankine passive state (smooth vertical blade).
+    Rankine(ParamArgs),
+    /// Coulomb wedge, minimum over the rupture angle.
+    Coulomb(ParamArgs),
+    /// Perumpral et al. (1983), side wedges, cohesion, adhesion, heave (+ inertia if --velocity).
+    Perumpral(ParamArgs),
+    /// Ohde's logarithmic spiral.
+    Logspiral(ParamArgs),
+    /// Method of characteristics (slip-line field).
+    Characteristics(ParamArgs),
+    /// Coulomb with McKyes' inertial force; Bohatier-Nouguier split for vertical blades.
+    Dynamic(ParamArgs),
+    /// Rake angle minimising the draft force.
+    OptimumRake {
+        /// Soil and blade parameters.
+        #[command(flatten)]
+        p: ParamArgs,
+        /// coulomb, perumpral, logspiral or characteristics.
+        #[arg(long, default_value = "coulomb")]
+        method: String,
+    },
+    /// Fig. 5.14-style charts: F/(gamma B H^2) versus h/H (PNG per method + CSV).
+    Chart {
+        /// Soil and blade parameters (alpha and depth are swept).
+        #[command(flatten)]
+        p: ParamArgs,
+        /// Blade height H [m].
+        #[arg(long, default_value_t = 0.5)]
+        blade_height: f64,
+        /// Output directory.
+        #[arg(long, default_value = "soil-chart")]
+        out: PathBuf,
+    },
+    /// Slip-line field of the method of characteristics (CSV + PNG).
+    SlipLines {
+        /// Soil and blade parameters.
+        #[command(flatten)]
+        p: ParamArgs,
+        /// Number of eta lines.
+        #[arg(long, default_value_t = 30)]
+        n: usize,
+        /// Output directory.
+        #[arg(long, default_value = "soil-slip-lines")]
+        out: PathBuf,
+    },
+}
+
+/// Soil and blade parameters (SI units, angles in degrees).
+#[derive(clap::Args, Debug, Clone)]
+pub struct ParamArgs {
+    /// Internal friction angle [deg].
+    #[arg(long, default_value_t = 26.4)]
+    pub phi: f64,
+    /// Blade-material friction angle [deg].
+    #[arg(long, default_value_t = 0.0)]
+    pub delta: f64,
+    /// Rake angle from the horizontal [deg] (90 = vertical).
+    #[arg(long, default_value_t = 90.0)]
+    pub alpha: f64,
+    /// Immersed depth h [m].
+    #[arg(long, default_value_t = 0.2)]
+    pub depth: f64,
+    /// Blade width B [m].
+    #[arg(long, default_value_t = 0.2)]
+    pub width: f64,
+    /// Bulk density [kg/m^3].
+    #[arg(long, default_value_t = 778.0)]
+    pub density: f64,
+    /// Cohesion c [Pa].
+    #[arg(long, default_value_t = 0.0)]
+    pub cohesion: f64,
+    /// Adhesion ca [Pa].
+    #[arg(long, default_value_t = 0.0)]
+    pub adhesion: f64,
+    /// Surcharge q [Pa].
+    #[arg(long, default_value_t = 0.0)]
+    pub surcharge: f64,
+    /// Blade speed V [m/s].
+    #[arg(long, default_value_t = 0.0)]
+    pub velocity: f64,
+    /// Heave G [m] (Perumpral).
+    #[arg(long, default_value_t = 0.0)]
+    pub heave: f64,
+    /// Lateral coefficient K (Perumpral; default 1 - sin(phi)).
+    #[arg(long)]
+    pub k: Option<f64>,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+impl ParamArgs {
+    /// Convert to the library parameter struct.
+    pub fn params(&self) -> SoilParams {
+        SoilParams {
+            phi_deg: self.phi,
+            delta_deg: self.delta,
+            alpha_deg: self.alpha,
+            depth: self.depth,
+            width: self.width,
+            density: self.density,
+            cohesion: self.cohesion,
+            adhesion: self.adhesion,
+            surcharge: self.surcharge,
+            velocity: self.velocity,
+            heave: self.heave,
+            k_lateral: self.k,
+            gravity: 9.81,
+        }
+    }
+}
+
+/// Error of `granular soil` (one line).
+#[derive(Debug, thiserror::Error)]
+pub enum SoilCliError {
+    /// Model error (bad input or no solution).
+    #[error("{0}")]
+    Soil(#[from] SoilError),
+    /// Plot error.
+    #[error("{0}")]
+    Plot(#[from] PlotError),
+    /// Bad CLI value.
+    #[error("{0}")]
+    Usage(String),
+    /// I/O error.
+    #[error("{path}: {err}")]
+    Io {
+        /// File.
+        path: String,
+        /// Cause.
+        err: std::io::Error,
+    },
+}
+
+fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> SoilCliError + '_ {
+    move |err| SoilCliError::Io {
+        path: path.display().to_string(),
+        err,
+    }
+}
+
+fn force_json(
+    f: &BladeForce,
+    extra: serde_json::Map<String, serde_json::Value>,
+) -> serde_json::Value {
+    let mut v = serde_json::to_value(f).unwrap_or(serde_json::Value::Null);
+    if let serde_json::Value::Object(m) = &mut v {
+        m.extend(extra);
+    }
+    v
+}
+
+fn print_force(f: &BladeForce, json: bool, extra: serde_json::Map<String, serde_json::Value>) {
+    if json {
+        println!("{}", force_json(f, extra));
+    } else {
+        println!("method: {}", f.method);
+        println!("Fx = {:.6} N, Fy = {:.6} N, F = {:.6} N", f.fx, f.fy, f.f);
+        println!(
+            "Fn = {:.6} N, Fs = {:.6} N, Kp = {:.6}",
+            f.fn_normal, f.fs_tangential, f.kp
+        );
+        if let Some(b) = f.rupture_angle_deg {
+            println!("rupture angle = {b:.4} deg");
+        }
+        println!(
+            "application height = {:.6} m above the tip",
+            f.application_height
+        );
+        for (k, v) in extra {
+            println!("{k} = {v}");
+        }
+    }
+}
+
+fn method(name: &str) -> Result<Method, SoilCliError> {
+    Method::from_name(name).ok_or_else(|| {
+        SoilCliError::Usage(format!(
+            "unknown method '{name}': expected rankine, coulomb, perumpral, logspiral or characteristics"
+        ))
+    })
+}
+
+fn write_atomic(path: &Path, text: &str) -> Result<(), SoilCliError> {
+    let tmp = path.with_extension("tmp");
+    let mut f = std::fs::File::create(&tmp).map_err(io_err(&tmp))?;
+    f.write_all(text.as_bytes()).map_err(io_err(&tmp))?;
+    drop(f);
+    std::fs::rename(&tmp, path).map_err(io_err(path))
+}
+
+/// Run `granular soil ...`.
+pub fn run(args: &SoilArgs) -> Result<(), SoilCliError> {
+    use serde_json::{json, Map};
+    match &args.cmd {
+        SoilCmd::Rankine(a) => print_force(&soil_mech::rankine(&a.params())?, a.json, Map::new()),
+        SoilCmd::Coulomb(a) => {
+            let s = soil_mech::coulomb(&a.params())?;
+            print_force(&s.force, a.json, Map::new())
+        }
+        SoilCmd::Perumpral(a) => {
+            let s = perumpral_with_inertia(&a.params())?;
+            let mut m = Map::new();
+            m.insert("inertial_force".into(), json!(s.inertial_force));
+            print_force(&s.force, a.json, m)
+        }
+        SoilCmd::Logspiral(a) => {
+            let s = soil_mech::logspiral(&a.params())?;
+            let mut m = Map::new();
+            m.insert("spiral_centre".into(), json!(s.centre));
+            m.insert("r0".into(), json!(s.r0));
+            m.insert("theta1_deg".into(), json!(s.theta1.to_degrees()));
+            print_force(&s.force, a.json, m)
+        }
+        SoilCmd::Characteristics(a) => {
+            let s = characteristics_with(&a.params(), &CharOptions::default())?;
+            let mut m = Map::new();
+            m.insert("regime".into(), json!(s.regime));
+            m.insert("theta_blade_deg".into(), json!(s.theta_blade_deg));
+            m.insert("aux_surcharge".into(), json!(s.aux_surcharge));
+            print_force(&s.force, a.json, m)
+        }
+        SoilCmd::Dynamic(a) => {
+            let p = a.params();
+            let s = coulomb_with_inertia(&p)?;
+            let mut m = Map::new();
+            m.insert("inertial_force".into(), json!(s.inertial_force));
+            if (p.alpha_deg - 90.0).abs() < 1e-9
+                && p.cohesion == 0.0
+                && p.adhesion == 0.0
+                && p.surcharge == 0.0
+            {
+                let bn = bohatier_nouguier(&p)?;
+                m.insert("bn_static".into(), json!(bn.static_part));
+                m.insert("bn_dynamic".into(), json!(bn.dynamic_part));
+                m.insert("bn_total".into(), json!(bn.total));
+                m.insert("eps".into(), json!(bn.eps));
+                m.insert("regime".into(), json!(format!("{:?}", bn.regime)));
+            }
+            print_force(&s.force, a.json, m)
+        }
+        SoilCmd::OptimumRake { p, method: name } => {
+            let m = method(name)?;
+            let (alpha, fx) = optimum_rake_angle(m, &p.params())?;
+            if p.json {
+                println!(
+                    "{}",
+                    json!({"method": m.name(), "alpha_deg": alpha, "Fx": fx})
+                );
+            } else {
+                println!(
+                    "optimum rake angle ({}) = {alpha:.4} deg, Fx = {fx:.6} N",
+                    m.name()
+                );
+            }
+        }
+        SoilCmd::Chart {
+            p,
+            blade_height,
+            out,
+        } => chart(p, *blade_height, out)?,
+        SoilCmd::SlipLines { p, n, out } => slip_lines(p, *n, out)?,
+    }
+    Ok(())
+}
+
+fn chart(a: &ParamArgs, hh: f64, out: &Path) -> Result<(), SoilCliError> {
+    if !(hh.is_finite() && hh > 0.0) {
+        return Err(SoilCliError::Usage(format!(
+            "blade height = {hh} m: expected > 0"
+        )));
+    }
+    std::fs::create_dir_all(out).map_err(io_err(out))?;
+    let base = a.params();
+    let mut csv = String::from("method,alpha_deg,h_over_H,F_over_gamma_B_H2,Fx_over_gamma_B_H2\n");
+    for m in [Method::Coulomb, Method::LogSpiral, Method::Characteristics] {
+        let mut series = Vec::new();
+        for (i, alpha) in [60.0, 70.0, 80.0, 90.0].into_iter().enumerate() {
+            let mut pts = Vec::new();
+            for k in 1..=14 {
+                let d = 0.05 * k as f64 + 0.05;
+                let p = SoilParams {
+                    alpha_deg: alpha,
+                    depth: d * hh,
+                    ..base
+                };
+                let f = m.force(&p)?;
+                let g = p.gamma() * p.width * hh * hh;
+                let v = dimensionless_force(m, &p, hh)?;
+                csv += &format!("{},{alpha},{d},{v},{}\n", m.name(), f.fx / g);
+                pts.push((d, v));
+            }
+            series.push(Series {
+                label: format!("alpha = {alpha} deg"),
+                points: pts,
+                color: palette(i),
+            });
+        }
+        let title = format!(
+            "{}: phi = {} deg, delta = {} deg",
+            m.name(),
+            base.phi_deg,
+            base.delta_deg
+        );
+        line_plot(
+            &out.join(format!("chart_{}.png", m.name())),
+            &title,
+            "h / H",
+            "F / (gamma B H^2)",
+            &series,
+        )?;
+    }
+    write_atomic(&out.join("chart.csv"), &csv)?;
+    println!("wrote {}", out.display());
+    Ok(())
+}
+
+fn slip_lines(a: &ParamArgs, n: usize, out: &Path) -> Result<(), SoilCliError> {
+    std::fs::create_dir_all(out).map_err(io_err(out))?;
+    let p = a.params();
+    let o = CharOptions {
+        n: n.max(2),
+        n_fan: (n / 2).max(1),
+        keep_field: true,
+        ..CharOptions::default()
+    };
+    let s = characteristics_with(&p, &o)?;
+    let mut csv = String::from("family,line,x,y\n");
+    let mut series = Vec::new();
+    for (fam, lines, col) in [
+        ("xi", &s.xi_lines, (31, 119, 180)),
+        ("eta", &s.eta_lines, (214, 39, 40)),
+    ] {
+        for (i, l) in lines.iter().enumerate() {
+            for q in l {
+                csv += &format!("{fam},{i},{},{}\n", q[0], q[1]);
+            }
+            series.push(Series {
+                label: if i == 0 {
+                    format!("{fam} lines")
+                } else {
+                    String::new()
+                },
+                points: l.iter().map(|q| (q[0], q[1])).collect(),
+                color: col,
+            });
+        }
+    }
+    for q in &s.force.rupture_line {
+        csv += &format!("rupture,0,{},{}\n", q[0], q[1]);
+    }
+    let h = p.depth;
+    let xt = -h / p.alpha().tan();
+    series.push(Series {
+        label: "blade".into(),
+        points: vec![(0.0, 0.0), (xt, h)],
+        color: (0, 0, 0),
+    });
+    series.push(Series {
+        label: "rupture line".into(),
+        points: s.force.rupture_line.iter().map(|q| (q[0], q[1])).collect(),
+        color: (44, 160, 44),
+    });
+    write_atomic(&out.join("slip_lines.csv"), &csv)?;
+    let title = format!(
+        "slip lines ({}): phi {} delta {} alpha {} h {} m, Kp {:.3}",
+        s.regime, p.phi_deg, p.delta_deg, p.alpha_deg, h, s.force.kp
+    );
+    line_plot(
+        &out.join("slip_lines.png"),
+        &title,
+        "x from tip [m]",
+        "y from tip [m]",
+        &series,
+    )?;
+    println!("wrote {}", out.display());
+    Ok(())
+}
