@@ -66,3 +66,61 @@ pub fn add_floor(state: &mut State, half: f64) {
 pub fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs()
 }
+
+/// A box of width `w` and height `h` (fixed, parts left/floor/right) with `n` disks of radii in
+/// [r_min, r_max] rained into its lower part; gravity down, local damping `alpha`.
+pub fn rained_bed(
+    n: usize,
+    w: f64,
+    r_min: f64,
+    r_max: f64,
+    mu: f64,
+    alpha: f64,
+    seed: u64,
+) -> State {
+    use granular_core::generate::{rain_fill, Grain, RainFill, SizeDistribution};
+    let params = SimParams {
+        gravity: Vec2::new(0.0, -9.81),
+        time_step: TimeStep::Auto { safety: 0.5 },
+        damping: BodyDamping {
+            local: alpha,
+            viscous_rate: 0.0,
+        },
+        skin: 0.2 * r_min,
+        ..SimParams::default()
+    };
+    let mut state = state_with(params, grain(1e5, 1e5, mu, 0.0, 0.0), mu);
+    let steel = state.materials.id("steel").unwrap();
+    let b = state
+        .walls
+        .add_body("box", Vec2::zeros(), WallMotion::fixed())
+        .unwrap();
+    state
+        .walls
+        .add_box(b, steel, Vec2::zeros(), Vec2::new(w, 4.0 * w), false)
+        .unwrap();
+    let fill = RainFill {
+        lo: Vec2::new(0.0, 0.0),
+        hi: Vec2::new(w, 2.0 * w),
+        count: n,
+        material: "grain".into(),
+        grain: Grain::Disk(SizeDistribution::Uniform {
+            min: r_min,
+            max: r_max,
+        }),
+        seed,
+        attempts: 1000,
+    };
+    rain_fill(&mut state, &fill).unwrap();
+    state
+}
+
+/// Steps a state on a CPU backend with `threads` threads and returns the final state.
+pub fn run_cpu(state: &State, threads: usize, steps: u64) -> State {
+    let mut cpu = CpuBackend::new(threads).unwrap();
+    cpu.upload(state).unwrap();
+    cpu.step(steps).unwrap();
+    let mut out = state.clone();
+    cpu.download(&mut out).unwrap();
+    out
+}

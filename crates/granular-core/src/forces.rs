@@ -5,6 +5,7 @@
 
 use crate::body::{BodySet, PebbleSet};
 use crate::contact::store::{PairSlot, WallSlot};
+use crate::contact::DeferredWork;
 use crate::contact::{
     contact_response, ContactGeometry, ContactHistory, ContactKinematics, ContactStore,
     MaterialTable,
@@ -57,6 +58,8 @@ pub fn compute_forces(
     walls: &WallSet,
     store: &mut ContactStore,
     dt: Real,
+    dt_previous: Real,
+    track_energy: bool,
     accum: &mut Vec<PebbleAccum>,
 ) {
     let n = pebbles.len();
@@ -80,12 +83,33 @@ pub fn compute_forces(
                 let rows =
                     pair_start[i] as usize - pair_base..pair_start[i + 1] as usize - pair_base;
                 for slot in &mut pair_slots[rows] {
-                    pair_contact(pebbles, bodies, materials, dt, i, slot, a);
+                    pair_contact(
+                        pebbles,
+                        bodies,
+                        materials,
+                        dt,
+                        dt_previous,
+                        track_energy,
+                        i,
+                        slot,
+                        a,
+                    );
                 }
                 let rows =
                     wall_start[i] as usize - wall_base..wall_start[i + 1] as usize - wall_base;
                 for slot in &mut wall_slots[rows] {
-                    wall_contact(pebbles, bodies, materials, walls, dt, i, slot, a);
+                    wall_contact(
+                        pebbles,
+                        bodies,
+                        materials,
+                        walls,
+                        dt,
+                        dt_previous,
+                        track_energy,
+                        i,
+                        slot,
+                        a,
+                    );
                 }
             }
         });
@@ -97,6 +121,8 @@ fn pair_contact(
     bodies: &BodySet,
     materials: &MaterialTable,
     dt: Real,
+    dt_previous: Real,
+    track_energy: bool,
     i: usize,
     slot: &mut PairSlot,
     a: &mut PebbleAccum,
@@ -106,7 +132,8 @@ fn pair_contact(
     let d = pebbles.pos[i] - pebbles.pos[j];
     let dist2 = d.norm_squared();
     let rsum = ri + rj;
-    if dist2 >= rsum * rsum {
+    let touching = dist2 < rsum * rsum;
+    if !touching && !slot.deferred.active {
         slot.history = ContactHistory::default();
         slot.force = Vec2::zeros();
         slot.torque_other = 0.0;
@@ -125,6 +152,21 @@ fn pair_contact(
     let (wi, wj) = (pebbles.omega[i], pebbles.omega[j]);
     let v_rel = pebbles.vel[i] + omega_cross(wi, arm_i) - pebbles.vel[j] - omega_cross(wj, arm_j);
     let t = perp(n);
+    if slot.deferred.active {
+        // Settle the last step's work with this half step's velocities.
+        let (friction, damping) =
+            slot.deferred
+                .settle(v_rel.dot(&n), v_rel.dot(&t), wi - wj, dt_previous);
+        a.slip_particle += friction;
+        a.damping += damping;
+        slot.deferred.active = false;
+    }
+    if !touching {
+        slot.history = ContactHistory::default();
+        slot.force = Vec2::zeros();
+        slot.torque_other = 0.0;
+        return;
+    }
     let (mi, mj) = (
         bodies.mass[pebbles.body[i] as usize],
         bodies.mass[pebbles.body[j] as usize],
@@ -146,12 +188,13 @@ fn pair_contact(
     let f = r.normal_force * n + r.shear_force * t;
     slot.force = f;
     slot.torque_other = cross(arm_j, -f) - r.rolling_moment;
+    if track_energy {
+        slot.deferred = DeferredWork::record(&kin, &r);
+    }
     a.force += f;
     a.torque += cross(arm_i, f) + r.rolling_moment;
     a.strain_normal += r.normal_strain_energy;
     a.strain_shear += r.strain_energy - r.normal_strain_energy;
-    a.slip_particle += r.slip_work;
-    a.damping += r.damping_work;
 }
 
 #[inline(always)]
@@ -161,13 +204,35 @@ fn wall_contact(
     materials: &MaterialTable,
     walls: &WallSet,
     dt: Real,
+    dt_previous: Real,
+    track_energy: bool,
     i: usize,
     slot: &mut WallSlot,
     a: &mut PebbleAccum,
 ) {
     let ri = pebbles.radius[i];
     let e = &walls.elements[slot.element as usize];
-    let Some(hit) = wall_hit(&walls.elements, slot.element as usize, pebbles.pos[i], ri) else {
+    let wall = &walls.bodies[e.body as usize];
+    let wi = pebbles.omega[i];
+    let hit = wall_hit(&walls.elements, slot.element as usize, pebbles.pos[i], ri);
+    if slot.deferred.active {
+        // Settle last step's work with this half step's velocities (the contact geometry of
+        // last step, moved by one step, is good to O(dt)).
+        let n = hit.map_or(slot.normal, |h| h.normal);
+        let arm = -n * ri;
+        let point = pebbles.pos[i] + arm;
+        let v_rel = pebbles.vel[i] + omega_cross(wi, arm) - wall.velocity_at(point);
+        let (friction, damping) = slot.deferred.settle(
+            v_rel.dot(&n),
+            v_rel.dot(&perp(n)),
+            wi - wall.omega,
+            dt_previous,
+        );
+        a.slip_wall += friction;
+        a.damping += damping;
+        slot.deferred.active = false;
+    }
+    let Some(hit) = hit else {
         slot.history = ContactHistory::default();
         slot.force = Vec2::zeros();
         slot.normal_stiffness = 0.0;
@@ -177,8 +242,6 @@ fn wall_contact(
     let overlap = ri - hit.distance;
     let arm = -n * (ri - 0.5 * overlap);
     let point = pebbles.pos[i] + arm;
-    let wall = &walls.bodies[e.body as usize];
-    let wi = pebbles.omega[i];
     let v_rel = pebbles.vel[i] + omega_cross(wi, arm) - wall.velocity_at(point);
     let t = perp(n);
     let kin = ContactKinematics {
@@ -199,12 +262,14 @@ fn wall_contact(
     slot.force = f;
     slot.point = point;
     slot.normal_stiffness = r.normal_stiffness;
+    if track_energy {
+        slot.deferred = DeferredWork::record(&kin, &r);
+        slot.normal = n;
+    }
     a.force += f;
     a.torque += cross(arm, f) + r.rolling_moment;
     a.strain_normal += r.normal_strain_energy;
     a.strain_shear += r.strain_energy - r.normal_strain_energy;
-    a.slip_wall += r.slip_work;
-    a.damping += r.damping_work;
 }
 
 /// Adds the lower-triangle contributions to each pebble's own-row sums, in partner order.

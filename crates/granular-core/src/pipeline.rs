@@ -113,6 +113,7 @@ impl CpuPipeline {
         if broad_phase::needs_rebuild(&state.contacts, &state.particles.pebbles, &state.walls) {
             broad_phase::rebuild(&mut state.contacts, &state.particles.pebbles, &state.walls);
         }
+        let dt_previous = state.contacts.dt_previous;
         compute_forces(
             &state.particles.pebbles,
             &state.particles.bodies,
@@ -120,6 +121,8 @@ impl CpuPipeline {
             &state.walls,
             &mut state.contacts,
             dt,
+            dt_previous,
+            params.track_energy,
             &mut self.accum,
         );
         gather(&mut state.particles.pebbles, &state.contacts, &self.accum);
@@ -179,6 +182,7 @@ impl CpuPipeline {
             e.kinetic_translation = body_energy.kinetic_translation;
             e.kinetic_rotation = body_energy.kinetic_rotation;
         }
+        state.contacts.dt_previous = dt;
         state.time += dt;
         state.step += 1;
         Ok(())

@@ -148,7 +148,10 @@ pub fn rebuild(store: &mut ContactStore, pebbles: &PebbleSet, walls: &WallSet) {
         &start,
         &mut slots,
         |s| s.other,
-        |a, b| b.history = a.history,
+        |a, b| {
+            b.history = a.history;
+            b.deferred = a.deferred;
+        },
     );
     store.pairs.start = start;
     store.pairs.slots = slots;
@@ -183,7 +186,10 @@ pub fn rebuild(store: &mut ContactStore, pebbles: &PebbleSet, walls: &WallSet) {
         &wstart,
         &mut wslots,
         |s| s.element,
-        |a, b| b.history = a.history,
+        |a, b| {
+            b.history = a.history;
+            b.deferred = a.deferred;
+        },
     );
     store.walls.start = wstart;
     store.walls.slots = wslots;

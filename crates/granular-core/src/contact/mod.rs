@@ -8,5 +8,7 @@ pub mod store;
 
 pub use law::{ContactGeometry, LawKind, NormalResponse};
 pub use material::{Material, MaterialTable, PairOverride, PairParams};
-pub use response::{contact_response, ContactHistory, ContactKinematics, ContactResponse};
+pub use response::{
+    contact_response, ContactHistory, ContactKinematics, ContactResponse, DeferredWork,
+};
 pub use store::{ContactStore, PairList, WallContactList};

@@ -55,9 +55,11 @@ pub struct ContactResponse {
     pub strain_energy: Real,
     /// The normal spring's part of `strain_energy` [J].
     pub normal_strain_energy: Real,
-    /// Energy dissipated by Coulomb slip (and rolling slip) this step [J].
+    /// Energy dissipated by Coulomb slip (and rolling slip) this step, estimated with the
+    /// velocity the shear update used (PFC's formula) [J]. The ledger uses the mid-step work
+    /// instead, see [`DeferredWork`].
     pub slip_work: Real,
-    /// Energy dissipated by the dashpots this step [J].
+    /// Energy dissipated by the dashpots this step, with the same velocity [J].
     pub damping_work: Real,
     /// Normal tangent stiffness [N/m].
     pub normal_stiffness: Real,
@@ -65,6 +67,18 @@ pub struct ContactResponse {
     pub shear_stiffness: Real,
     /// Whether the contact slid this step.
     pub sliding: bool,
+    /// Elastic shear force before this step's update [N].
+    pub shear_elastic_old: Real,
+    /// Elastic shear force after it [N].
+    pub shear_elastic: Real,
+    /// Rolling moment before this step's update [N m].
+    pub rolling_old: Real,
+    /// Rolling stiffness kr [N m / rad].
+    pub rolling_stiffness: Real,
+    /// Normal dashpot force (total normal force minus the elastic one) [N].
+    pub normal_damping_force: Real,
+    /// Shear dashpot force [N].
+    pub shear_damping_force: Real,
 }
 
 /// Computes the contact response and updates the history. Only called for overlap > 0.
@@ -118,9 +132,13 @@ pub fn contact_response(
 
     // Rolling resistance (linear, PFC rrlinear).
     let mut rolling_moment = 0.0;
+    let mut rolling_old = 0.0;
+    let mut rolling_stiffness = 0.0;
     if p.rolling_friction > 0.0 {
         let kr = ks * k.rolling_radius * k.rolling_radius;
         let moment_old = h.rolling_moment;
+        rolling_old = moment_old;
+        rolling_stiffness = kr;
         let moment_trial = moment_old - kr * k.relative_spin * dt;
         let moment_limit = p.rolling_friction * k.rolling_radius * normal.force;
         let moment_new = if moment_trial.abs() > moment_limit {
@@ -147,5 +165,92 @@ pub fn contact_response(
         normal_stiffness: normal.tangent_stiffness,
         shear_stiffness: ks,
         sliding,
+        shear_elastic_old: shear_old,
+        shear_elastic: shear_new,
+        rolling_old,
+        rolling_stiffness,
+        normal_damping_force: normal_force - normal.force,
+        shear_damping_force: shear_force - shear_new,
+    }
+}
+
+/// What a contact did in the last step, kept until the next step's velocities are known, so that
+/// its dissipation is the work of its forces over the mid-step velocity
+/// (v(t - dt/2) + v(t + dt/2)) / 2 - the velocity whose change the kinetic energy sees. Using the
+/// velocity the force was computed with instead would bias the ledger by O(dt) per collision.
+///
+/// Dashpot work = -(F_d,n vn_mid + F_d,t vt_mid) dt. Friction work = the work of the elastic
+/// tangential force (and rolling moment) minus the change of the energy stored in the shear
+/// (rolling) spring, the continuous-time identity of a spring-slider.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct DeferredWork {
+    /// Whether the contact was active in the last step.
+    pub active: bool,
+    /// Relative normal velocity used in the last step.
+    pub normal_velocity: Real,
+    /// Relative tangential velocity used in the last step.
+    pub tangential_velocity: Real,
+    /// Relative spin used in the last step.
+    pub relative_spin: Real,
+    /// Normal dashpot force of the last step.
+    pub normal_damping_force: Real,
+    /// Shear dashpot force of the last step.
+    pub shear_damping_force: Real,
+    /// Elastic shear force after / before the last step's update.
+    pub shear: [Real; 2],
+    /// Shear stiffness of the last step.
+    pub shear_stiffness: Real,
+    /// Rolling moment after / before the last step's update.
+    pub rolling: [Real; 2],
+    /// Rolling stiffness of the last step.
+    pub rolling_stiffness: Real,
+}
+
+impl DeferredWork {
+    /// Records a step's response.
+    #[inline(always)]
+    pub fn record(k: &ContactKinematics, r: &ContactResponse) -> Self {
+        DeferredWork {
+            active: true,
+            normal_velocity: k.normal_velocity,
+            tangential_velocity: k.tangential_velocity,
+            relative_spin: k.relative_spin,
+            normal_damping_force: r.normal_damping_force,
+            shear_damping_force: r.shear_damping_force,
+            shear: [r.shear_elastic, r.shear_elastic_old],
+            shear_stiffness: r.shear_stiffness,
+            rolling: [r.rolling_moment, r.rolling_old],
+            rolling_stiffness: r.rolling_stiffness,
+        }
+    }
+
+    /// (friction work, dashpot work) of the recorded step, given the relative velocities of the
+    /// next half step and the recorded step's dt.
+    #[inline(always)]
+    pub fn settle(
+        &self,
+        normal_velocity: Real,
+        tangential_velocity: Real,
+        relative_spin: Real,
+        dt: Real,
+    ) -> (Real, Real) {
+        if !self.active {
+            return (0.0, 0.0);
+        }
+        let vn = 0.5 * (self.normal_velocity + normal_velocity);
+        let vt = 0.5 * (self.tangential_velocity + tangential_velocity);
+        let spin = 0.5 * (self.relative_spin + relative_spin);
+        let damping = -(self.normal_damping_force * vn + self.shear_damping_force * vt) * dt;
+        let mut friction = -self.shear[0] * vt * dt;
+        if self.shear_stiffness > 0.0 {
+            friction -= (self.shear[0] * self.shear[0] - self.shear[1] * self.shear[1])
+                / (2.0 * self.shear_stiffness);
+        }
+        if self.rolling_stiffness > 0.0 {
+            friction += -self.rolling[0] * spin * dt
+                - (self.rolling[0] * self.rolling[0] - self.rolling[1] * self.rolling[1])
+                    / (2.0 * self.rolling_stiffness);
+        }
+        (friction, damping)
     }
 }

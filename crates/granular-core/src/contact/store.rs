@@ -3,7 +3,7 @@
 //! found again by a merge when the list is rebuilt, and every per-pebble sum runs in partner order
 //! (bitwise reproducible for any thread count and any rebuild schedule).
 
-use super::response::ContactHistory;
+use super::response::{ContactHistory, DeferredWork};
 use crate::math::{Real, Vec2};
 use serde::{Deserialize, Serialize};
 
@@ -18,6 +18,8 @@ pub struct PairSlot {
     pub force: Vec2,
     /// Moment on pebble j about its centre this step [N m].
     pub torque_other: Real,
+    /// This step's work, settled at the next step (energy tracking).
+    pub deferred: DeferredWork,
 }
 
 /// One potential disk-wall contact, stored in the pebble's row.
@@ -33,6 +35,10 @@ pub struct WallSlot {
     pub point: Vec2,
     /// Normal tangent stiffness this step (0 when not touching) [N/m].
     pub normal_stiffness: Real,
+    /// Contact normal (wall to pebble) of the last contact.
+    pub normal: Vec2,
+    /// This step's work, settled at the next step (energy tracking).
+    pub deferred: DeferredWork,
 }
 
 /// Disk-disk neighbour list.
@@ -74,6 +80,8 @@ pub struct ContactStore {
     pub rebuilds: u64,
     /// Whether the list must be rebuilt before the next force evaluation.
     pub stale: bool,
+    /// The time step of the last step (for settling the deferred work).
+    pub dt_previous: Real,
 }
 
 impl PairList {

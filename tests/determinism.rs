@@ -1,0 +1,106 @@
+//! Bitwise determinism: equal state hashes for 1, 2 and 4 threads, and a checkpoint-restart equals
+//! an uninterrupted run (in memory and through a file).
+
+use granular_core::body::ClumpTemplate;
+use granular_core::checkpoint;
+use granular_core::prelude::*;
+use granular_tests::*;
+
+fn mixed_bed() -> State {
+    let mut state = rained_bed(600, 0.2, 0.002, 0.004, 0.3, 0.7, 42);
+    let g = state.materials.id("grain").unwrap();
+    let t = ClumpTemplate::new(
+        "pair",
+        &[
+            (Vec2::new(-0.002, 0.0), 0.003),
+            (Vec2::new(0.002, 0.0), 0.002),
+        ],
+    )
+    .unwrap();
+    for k in 0..40 {
+        let x = 0.02 + 0.004 * (k % 40) as f64 * 1.0;
+        state
+            .particles
+            .add_clump(
+                &state.materials,
+                g,
+                &t,
+                Vec2::new(x, 0.5),
+                0.1 * k as f64,
+                1.0,
+                MassModel::default(),
+            )
+            .unwrap();
+    }
+    state.materials.materials[0].normal_damping = 0.1;
+    state.materials.materials[0].rolling_friction = 0.05;
+    state.materials.resolve().unwrap();
+    let steel = state.materials.id("steel").unwrap();
+    let blade = state
+        .walls
+        .add_body(
+            "blade",
+            Vec2::new(0.2, 0.05),
+            WallMotion::constant(-0.2, 0.0, 0.1),
+        )
+        .unwrap();
+    state
+        .walls
+        .add_segment(
+            blade,
+            "face",
+            steel,
+            Vec2::new(0.195, 0.0),
+            Vec2::new(0.195, 0.1),
+            true,
+        )
+        .unwrap();
+    state
+}
+
+#[test]
+fn results_are_bitwise_identical_for_1_2_and_4_threads() {
+    let state = mixed_bed();
+    let hashes: Vec<u64> = [1, 2, 4]
+        .iter()
+        .map(|&t| run_cpu(&state, t, 3_000).state_hash())
+        .collect();
+    assert_eq!(hashes[0], hashes[1], "1 vs 2 threads");
+    assert_eq!(hashes[0], hashes[2], "1 vs 4 threads");
+    // And the run did something.
+    assert_ne!(hashes[0], state.state_hash());
+}
+
+#[test]
+fn checkpoint_restart_equals_an_uninterrupted_run() {
+    let state = mixed_bed();
+    let straight = run_cpu(&state, 2, 2_000);
+    let half = run_cpu(&state, 1, 1_000);
+    // In memory.
+    let restored = checkpoint::from_bytes(&checkpoint::to_bytes(&half).unwrap()).unwrap();
+    assert_eq!(restored, half);
+    let resumed = run_cpu(&restored, 4, 1_000);
+    assert_eq!(resumed.state_hash(), straight.state_hash());
+    assert_eq!(resumed.particles, straight.particles);
+    // Through a file, written atomically.
+    let dir = std::env::temp_dir().join(format!("granular-ckpt-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("state.ckpt");
+    checkpoint::save(&half, &path).unwrap();
+    let loaded = checkpoint::load(&path).unwrap();
+    assert_eq!(
+        run_cpu(&loaded, 1, 1_000).state_hash(),
+        straight.state_hash()
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_corrupt_checkpoint_is_an_error_not_a_panic() {
+    let err = checkpoint::from_bytes(b"GRNCKPT1garbage")
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("corrupt checkpoint"), "{err}");
+    let err = checkpoint::from_bytes(b"hello").unwrap_err().to_string();
+    assert!(err.contains("not a granular checkpoint"), "{err}");
+}

@@ -1,0 +1,63 @@
+//! The automatic time step (PFC's estimate) is stable, and a run blows up at a few times it.
+
+use granular_core::prelude::*;
+use granular_tests::*;
+
+fn bed() -> State {
+    let mut state = rained_bed(150, 0.1, 0.003, 0.005, 0.3, 0.0, 5);
+    state.materials.materials[0].normal_damping = 0.1;
+    state.materials.resolve().unwrap();
+    // Let it come to a dense pile first, at half the estimate.
+    run_cpu(&state, 1, 20_000)
+}
+
+fn potential_scale(s: &State) -> f64 {
+    let b = &s.particles.bodies;
+    (0..b.len()).map(|k| b.mass[k] * 9.81 * 0.1).sum()
+}
+
+#[test]
+fn automatic_time_step_is_stable_and_four_times_it_is_not() {
+    let settled = bed();
+    let mut critical_state = settled.clone();
+    critical_state.params.time_step = TimeStep::Auto { safety: 1.0 };
+    critical_state.dt = 0.0;
+    let s = run_cpu(&critical_state, 1, 20_000);
+    assert!(
+        s.energy.kinetic() < 1e-2 * potential_scale(&s),
+        "stable at the estimate: kinetic {} vs {}",
+        s.energy.kinetic(),
+        potential_scale(&s)
+    );
+    let estimate = s.dt;
+
+    let mut fast = settled.clone();
+    fast.params.time_step = TimeStep::Fixed(4.0 * estimate);
+    fast.params.allow_unstable_time_step = true;
+    fast.dt = 0.0;
+    let mut cpu = CpuBackend::new(1).unwrap();
+    cpu.upload(&fast).unwrap();
+    let blew_up = match cpu.step(20_000) {
+        Err(GranularError::Unstable { .. }) => true,
+        Err(e) => panic!("unexpected error {e}"),
+        Ok(_) => {
+            let mut out = fast.clone();
+            cpu.download(&mut out).unwrap();
+            // More kinetic energy than the whole bed could ever release by falling 0.1 m.
+            out.energy.kinetic() > 10.0 * potential_scale(&out)
+        }
+    };
+    assert!(blew_up, "4 x the critical estimate must be unstable");
+}
+
+#[test]
+fn fixed_time_step_above_the_estimate_is_refused() {
+    let mut state = rained_bed(20, 0.05, 0.003, 0.005, 0.3, 0.7, 1);
+    state.params.time_step = TimeStep::Fixed(1.0);
+    let mut cpu = CpuBackend::new(1).unwrap();
+    let err = cpu.upload(&state).unwrap_err().to_string();
+    assert!(
+        err.contains("time_step = 1") && err.contains("critical"),
+        "{err}"
+    );
+}
