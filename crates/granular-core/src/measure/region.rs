@@ -139,8 +139,12 @@ pub fn porosity(state: &State, region: &Region) -> Real {
 /// Coordination numbers.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Coordination {
-    /// Mean number of contacts per body (clump), particle-particle and particle-wall.
+    /// Mean number of contacts per body (clump), particle-particle and particle-wall; several
+    /// pebble contacts between the same two bodies count once.
     pub per_body: Real,
+    /// Mean number of pebble contacts per body (PFC's count for clumps: every ball-ball and
+    /// ball-wall contact of the clump's pebbles; the thesis's 5.7-6.2 for corn).
+    pub per_body_all_contacts: Real,
     /// Mean per body over the bodies with at least two contacts (rattlers left out).
     pub per_body_without_rattlers: Real,
     /// Mean number of contacts per pebble.
@@ -178,7 +182,7 @@ pub fn coordination_number(state: &State, region: Option<&Region>) -> Coordinati
     }
     let (mut n_bodies, mut total, mut n_active, mut total_active) =
         (0usize, 0usize, 0usize, 0usize);
-    let (mut n_pebbles, mut total_pebbles) = (0usize, 0usize);
+    let (mut n_pebbles, mut total_pebbles, mut total_all) = (0usize, 0usize, 0usize);
     for body in 0..b.len() {
         if let Some(r) = region {
             if !r.contains(b.pos[body]) {
@@ -197,11 +201,13 @@ pub fn coordination_number(state: &State, region: Option<&Region>) -> Coordinati
         for k in b.pebbles(body) {
             n_pebbles += 1;
             total_pebbles += pebble_count[k] as usize;
+            total_all += pebble_count[k] as usize;
         }
     }
     let ratio = |a: usize, b: usize| if b == 0 { 0.0 } else { a as Real / b as Real };
     Coordination {
         per_body: ratio(total, n_bodies),
+        per_body_all_contacts: ratio(total_all, n_bodies),
         per_body_without_rattlers: ratio(total_active, n_active),
         per_pebble: ratio(total_pebbles, n_pebbles),
     }
