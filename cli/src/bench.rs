@@ -58,9 +58,11 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
     }
     let settle_s = t0.elapsed().as_secs_f64();
     let rebuilds_before = cpu.state().unwrap().contacts.rebuilds;
+    cpu.with_state(|_, p| p.stage_times = Default::default())?;
     let t1 = Instant::now();
     cpu.step(args.steps)?;
     let wall_clock_s = t1.elapsed().as_secs_f64();
+    let stages = cpu.with_state(|_, p| p.stage_times)?;
     cpu.download(&mut state)?;
     let rate = n as f64 * args.steps as f64 / wall_clock_s;
     let coordination = coordination_number(&state, None);
@@ -84,6 +86,13 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
         "kinetic_energy_j": state.energy.kinetic(),
         "pile_height_m": height,
         "coordination_per_disk": coordination.per_pebble,
+        "stage_seconds": {
+            "neighbours": stages.neighbours,
+            "forces": stages.forces,
+            "bodies": stages.bodies,
+            "walls": stages.walls,
+            "bookkeeping": stages.bookkeeping,
+        },
     });
     if args.json {
         println!("{out}");

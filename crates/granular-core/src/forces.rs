@@ -134,9 +134,15 @@ fn pair_contact(
     let rsum = ri + rj;
     let touching = dist2 < rsum * rsum;
     if !touching && !slot.deferred.active {
-        slot.history = ContactHistory::default();
-        slot.force = Vec2::zeros();
-        slot.torque_other = 0.0;
+        // Write only what changes: most candidate pairs stay apart for many steps.
+        if slot.torque_other != 0.0
+            || slot.force != Vec2::zeros()
+            || slot.history != ContactHistory::default()
+        {
+            slot.history = ContactHistory::default();
+            slot.force = Vec2::zeros();
+            slot.torque_other = 0.0;
+        }
         return;
     }
     let dist = dist2.sqrt();
@@ -154,9 +160,13 @@ fn pair_contact(
     let t = perp(n);
     if slot.deferred.active {
         // Settle the last step's work with this half step's velocities.
-        let (friction, damping) =
-            slot.deferred
-                .settle(v_rel.dot(&n), v_rel.dot(&t), wi - wj, dt_previous);
+        let (friction, damping) = slot.deferred.settle(
+            &slot.history,
+            v_rel.dot(&n),
+            v_rel.dot(&t),
+            wi - wj,
+            dt_previous,
+        );
         a.slip_particle += friction;
         a.damping += damping;
         slot.deferred.active = false;
@@ -189,7 +199,10 @@ fn pair_contact(
     slot.force = f;
     slot.torque_other = cross(arm_j, -f) - r.rolling_moment;
     if track_energy {
-        slot.deferred = DeferredWork::record(&kin, &r);
+        let (deferred, friction, damping) = DeferredWork::record(&kin, &r);
+        slot.deferred = deferred;
+        a.slip_particle += friction;
+        a.damping += damping;
     }
     a.force += f;
     a.torque += cross(arm_i, f) + r.rolling_moment;
@@ -223,6 +236,7 @@ fn wall_contact(
         let point = pebbles.pos[i] + arm;
         let v_rel = pebbles.vel[i] + omega_cross(wi, arm) - wall.velocity_at(point);
         let (friction, damping) = slot.deferred.settle(
+            &slot.history,
             v_rel.dot(&n),
             v_rel.dot(&perp(n)),
             wi - wall.omega,
@@ -263,33 +277,14 @@ fn wall_contact(
     slot.point = point;
     slot.normal_stiffness = r.normal_stiffness;
     if track_energy {
-        slot.deferred = DeferredWork::record(&kin, &r);
+        let (deferred, friction, damping) = DeferredWork::record(&kin, &r);
+        slot.deferred = deferred;
         slot.normal = n;
+        a.slip_wall += friction;
+        a.damping += damping;
     }
     a.force += f;
     a.torque += cross(arm, f) + r.rolling_moment;
     a.strain_normal += r.normal_strain_energy;
     a.strain_shear += r.strain_energy - r.normal_strain_energy;
-}
-
-/// Adds the lower-triangle contributions to each pebble's own-row sums, in partner order.
-pub fn gather(pebbles: &mut PebbleSet, store: &ContactStore, accum: &[PebbleAccum]) {
-    let pairs = &store.pairs;
-    (&mut pebbles.force, &mut pebbles.torque, accum)
-        .into_par_iter()
-        .with_min_len(CHUNK)
-        .enumerate()
-        .for_each(|(k, (force, torque, a))| {
-            let mut f = a.force;
-            let mut t = a.torque;
-            for &s in
-                &pairs.lower_slot[pairs.lower_start[k] as usize..pairs.lower_start[k + 1] as usize]
-            {
-                let slot = &pairs.slots[s as usize];
-                f -= slot.force;
-                t += slot.torque_other;
-            }
-            *force = f;
-            *torque = t;
-        });
 }

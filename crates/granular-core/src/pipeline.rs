@@ -1,12 +1,12 @@
 //! The CPU pipeline: stateless apart from scratch memory; `step` takes the state it advances.
 //!
-//! One step: pebble kinematics -> (rebuild the neighbour list if needed) -> forces into contact
-//! slots -> gather per pebble -> bodies: sum, damp, leapfrog -> walls: loads, motion, boundary
+//! One step: (rebuild the neighbour list if needed) -> forces into contact slots -> bodies:
+//! gather per pebble, sum, damp, leapfrog, move the pebbles -> walls: loads, motion, boundary
 //! work -> energy ledger.
 
 use crate::broad_phase;
 use crate::error::{GranularError, Result};
-use crate::forces::{compute_forces, gather, PebbleAccum, CHUNK};
+use crate::forces::{compute_forces, PebbleAccum, CHUNK};
 use crate::integrate::{critical_time_step, integrate_bodies, wall_stage};
 use crate::math::{deterministic_sum, Real};
 use crate::state::{State, TimeStep};
@@ -15,6 +15,23 @@ use crate::state::{State, TimeStep};
 #[derive(Debug, Default)]
 pub struct CpuPipeline {
     accum: Vec<PebbleAccum>,
+    /// Wall-clock seconds spent per stage since creation.
+    pub stage_times: StageTimes,
+}
+
+/// Wall-clock seconds per pipeline stage (for profiling; `granular bench` prints them).
+#[derive(Debug, Default, Clone, Copy, PartialEq)]
+pub struct StageTimes {
+    /// Neighbour-list checks and rebuilds.
+    pub neighbours: f64,
+    /// Contact forces.
+    pub forces: f64,
+    /// Gather per pebble and body integration (one fused pass).
+    pub bodies: f64,
+    /// Walls.
+    pub walls: f64,
+    /// Pebble kinematics and energy sums.
+    pub bookkeeping: f64,
 }
 
 /// What a call to `step` did.
@@ -110,9 +127,17 @@ impl CpuPipeline {
             }
         }
         let dt = state.dt;
-        if broad_phase::needs_rebuild(&state.contacts, &state.particles.pebbles, &state.walls) {
+        let mut clock = std::time::Instant::now();
+        let mut lap = |slot: &mut f64| {
+            let now = std::time::Instant::now();
+            *slot += (now - clock).as_secs_f64();
+            clock = now;
+        };
+        let times = &mut self.stage_times;
+        if broad_phase::needs_rebuild_after_step(&state.contacts, &state.walls) {
             broad_phase::rebuild(&mut state.contacts, &state.particles.pebbles, &state.walls);
         }
+        lap(&mut times.neighbours);
         let dt_previous = state.contacts.dt_previous;
         compute_forces(
             &state.particles.pebbles,
@@ -125,14 +150,22 @@ impl CpuPipeline {
             params.track_energy,
             &mut self.accum,
         );
-        gather(&mut state.particles.pebbles, &state.contacts, &self.accum);
+        lap(&mut times.forces);
         let kinetic_before = if params.track_energy && !state.energy.started {
             Some(kinetic(state))
         } else {
             None
         };
-        let body_energy =
-            integrate_bodies(&mut state.particles, params.gravity, params.damping, dt);
+        let body_energy = integrate_bodies(
+            &mut state.particles,
+            &state.contacts,
+            &self.accum,
+            params.gravity,
+            params.damping,
+            dt,
+        );
+        state.contacts.max_displacement = body_energy.max_displacement_squared.sqrt();
+        lap(&mut times.bodies);
         let wall_work = wall_stage(
             &mut state.walls,
             &state.contacts,
@@ -140,7 +173,7 @@ impl CpuPipeline {
             state.time,
             dt,
         );
-        state.particles.update_pebble_kinematics();
+        lap(&mut times.walls);
 
         if !body_energy.max_speed.is_finite() || body_energy.max_speed > 1e8 {
             return Err(GranularError::Unstable {
@@ -182,6 +215,7 @@ impl CpuPipeline {
             e.kinetic_translation = body_energy.kinetic_translation;
             e.kinetic_rotation = body_energy.kinetic_rotation;
         }
+        lap(&mut times.bookkeeping);
         state.contacts.dt_previous = dt;
         state.time += dt;
         state.step += 1;

@@ -40,6 +40,37 @@ pub fn needs_rebuild(store: &ContactStore, pebbles: &PebbleSet, walls: &WallSet)
     2.0 * max_pebble > store.skin || max_pebble + max_wall > store.skin
 }
 
+fn max_wall_displacement(store: &ContactStore, walls: &WallSet) -> Option<Real> {
+    let mut max_wall: Real = 0.0;
+    for (k, b) in walls.bodies.iter().enumerate() {
+        let &(pos0, angle0) = store.wall_pose_at_build.get(k)?;
+        if b.pos == pos0 && b.angle == angle0 {
+            continue;
+        }
+        let extent = walls
+            .elements
+            .iter()
+            .filter(|e| e.body as usize == k)
+            .map(|e| e.local.extent())
+            .fold(0.0, Real::max);
+        max_wall = max_wall.max((b.pos - pos0).norm() + (b.angle - angle0).abs() * extent);
+    }
+    Some(max_wall)
+}
+
+/// [`needs_rebuild`] inside the step loop: the pebble displacement comes from the body
+/// integration of the last step (`store.max_displacement`) instead of a pass of its own.
+pub fn needs_rebuild_after_step(store: &ContactStore, walls: &WallSet) -> bool {
+    if store.stale || !store.max_displacement.is_finite() {
+        return true;
+    }
+    let Some(max_wall) = max_wall_displacement(store, walls) else {
+        return true;
+    };
+    let max_pebble = store.max_displacement;
+    2.0 * max_pebble > store.skin || max_pebble + max_wall > store.skin
+}
+
 /// Rebuilds the neighbour lists, carrying the contact histories over.
 pub fn rebuild(store: &mut ContactStore, pebbles: &PebbleSet, walls: &WallSet) {
     let n = pebbles.len();
@@ -195,6 +226,7 @@ pub fn rebuild(store: &mut ContactStore, pebbles: &PebbleSet, walls: &WallSet) {
     store.walls.slots = wslots;
 
     store.pos_at_build = pebbles.pos.clone();
+    store.max_displacement = 0.0;
     store.wall_pose_at_build = walls.bodies.iter().map(|b| (b.pos, b.angle)).collect();
     store.rebuilds += 1;
     store.stale = false;

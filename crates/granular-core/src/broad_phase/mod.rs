@@ -3,4 +3,4 @@
 
 pub mod cell_grid;
 
-pub use cell_grid::{needs_rebuild, rebuild};
+pub use cell_grid::{needs_rebuild, needs_rebuild_after_step, rebuild};

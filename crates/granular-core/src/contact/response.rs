@@ -115,9 +115,12 @@ pub fn contact_response(
     }
 
     // Dashpots (critical damping ratios); the shear dashpot is off while sliding (PFC).
-    let normal_damping =
-        2.0 * p.normal_damping * (k.effective_mass * normal.tangent_stiffness).sqrt();
-    let mut normal_force = normal.force - normal_damping * k.normal_velocity;
+    let mut normal_force = normal.force;
+    if p.normal_damping > 0.0 {
+        let normal_damping =
+            2.0 * p.normal_damping * (k.effective_mass * normal.tangent_stiffness).sqrt();
+        normal_force -= normal_damping * k.normal_velocity;
+    }
     if p.no_tension && normal_force < 0.0 {
         normal_force = 0.0;
     }
@@ -174,61 +177,61 @@ pub fn contact_response(
     }
 }
 
-/// What a contact did in the last step, kept until the next step's velocities are known, so that
-/// its dissipation is the work of its forces over the mid-step velocity
+/// The part of a contact's dissipation that needs the next half step's velocities, so that the
+/// dissipation is the work of its forces over the mid-step velocity
 /// (v(t - dt/2) + v(t + dt/2)) / 2 - the velocity whose change the kinetic energy sees. Using the
 /// velocity the force was computed with instead would bias the ledger by O(dt) per collision.
 ///
 /// Dashpot work = -(F_d,n vn_mid + F_d,t vt_mid) dt. Friction work = the work of the elastic
 /// tangential force (and rolling moment) minus the change of the energy stored in the shear
-/// (rolling) spring, the continuous-time identity of a spring-slider.
+/// (rolling) spring, the continuous-time identity of a spring-slider. Each splits into a half
+/// known at the step ([`DeferredWork::record`]) and a half settled at the next step
+/// ([`DeferredWork::settle`]), which also needs the elastic shear force and rolling moment of the
+/// step - the contact history, still unchanged when the next step begins.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct DeferredWork {
     /// Whether the contact was active in the last step.
     pub active: bool,
-    /// Relative normal velocity used in the last step.
-    pub normal_velocity: Real,
-    /// Relative tangential velocity used in the last step.
-    pub tangential_velocity: Real,
-    /// Relative spin used in the last step.
-    pub relative_spin: Real,
     /// Normal dashpot force of the last step.
     pub normal_damping_force: Real,
     /// Shear dashpot force of the last step.
     pub shear_damping_force: Real,
-    /// Elastic shear force after / before the last step's update.
-    pub shear: [Real; 2],
-    /// Shear stiffness of the last step.
-    pub shear_stiffness: Real,
-    /// Rolling moment after / before the last step's update.
-    pub rolling: [Real; 2],
-    /// Rolling stiffness of the last step.
-    pub rolling_stiffness: Real,
 }
 
 impl DeferredWork {
-    /// Records a step's response.
+    /// Records a step's response; returns the deferred part and the (friction, dashpot) work
+    /// known now.
     #[inline(always)]
-    pub fn record(k: &ContactKinematics, r: &ContactResponse) -> Self {
-        DeferredWork {
+    pub fn record(k: &ContactKinematics, r: &ContactResponse) -> (Self, Real, Real) {
+        let half = 0.5 * k.dt;
+        let damping = -(r.normal_damping_force * k.normal_velocity
+            + r.shear_damping_force * k.tangential_velocity)
+            * half;
+        let mut friction = -r.shear_elastic * k.tangential_velocity * half;
+        if r.shear_stiffness > 0.0 {
+            friction -= (r.shear_elastic * r.shear_elastic
+                - r.shear_elastic_old * r.shear_elastic_old)
+                / (2.0 * r.shear_stiffness);
+        }
+        if r.rolling_stiffness > 0.0 {
+            friction += -r.rolling_moment * k.relative_spin * half
+                - (r.rolling_moment * r.rolling_moment - r.rolling_old * r.rolling_old)
+                    / (2.0 * r.rolling_stiffness);
+        }
+        let deferred = DeferredWork {
             active: true,
-            normal_velocity: k.normal_velocity,
-            tangential_velocity: k.tangential_velocity,
-            relative_spin: k.relative_spin,
             normal_damping_force: r.normal_damping_force,
             shear_damping_force: r.shear_damping_force,
-            shear: [r.shear_elastic, r.shear_elastic_old],
-            shear_stiffness: r.shear_stiffness,
-            rolling: [r.rolling_moment, r.rolling_old],
-            rolling_stiffness: r.rolling_stiffness,
-        }
+        };
+        (deferred, friction, damping)
     }
 
-    /// (friction work, dashpot work) of the recorded step, given the relative velocities of the
-    /// next half step and the recorded step's dt.
+    /// The (friction, dashpot) work left of the recorded step, given this half step's relative
+    /// velocities, the contact history as the recorded step left it, and that step's dt.
     #[inline(always)]
     pub fn settle(
         &self,
+        history: &ContactHistory,
         normal_velocity: Real,
         tangential_velocity: Real,
         relative_spin: Real,
@@ -237,20 +240,13 @@ impl DeferredWork {
         if !self.active {
             return (0.0, 0.0);
         }
-        let vn = 0.5 * (self.normal_velocity + normal_velocity);
-        let vt = 0.5 * (self.tangential_velocity + tangential_velocity);
-        let spin = 0.5 * (self.relative_spin + relative_spin);
-        let damping = -(self.normal_damping_force * vn + self.shear_damping_force * vt) * dt;
-        let mut friction = -self.shear[0] * vt * dt;
-        if self.shear_stiffness > 0.0 {
-            friction -= (self.shear[0] * self.shear[0] - self.shear[1] * self.shear[1])
-                / (2.0 * self.shear_stiffness);
-        }
-        if self.rolling_stiffness > 0.0 {
-            friction += -self.rolling[0] * spin * dt
-                - (self.rolling[0] * self.rolling[0] - self.rolling[1] * self.rolling[1])
-                    / (2.0 * self.rolling_stiffness);
-        }
+        let half = 0.5 * dt;
+        let damping = -(self.normal_damping_force * normal_velocity
+            + self.shear_damping_force * tangential_velocity)
+            * half;
+        let friction = -(history.shear_force * tangential_velocity
+            + history.rolling_moment * relative_spin)
+            * half;
         (friction, damping)
     }
 }

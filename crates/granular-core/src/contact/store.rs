@@ -82,6 +82,8 @@ pub struct ContactStore {
     pub stale: bool,
     /// The time step of the last step (for settling the deferred work).
     pub dt_previous: Real,
+    /// Largest pebble displacement since the list was built, as of the last step [m].
+    pub max_displacement: Real,
 }
 
 impl PairList {

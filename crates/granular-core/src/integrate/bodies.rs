@@ -1,9 +1,16 @@
 //! Leapfrog for the bodies (thesis Eq. B.51-B.55): v(t + dt/2) = v(t - dt/2) + (F/m + g) dt,
 //! x(t + dt) = x(t) + v(t + dt/2) dt, the same for rotation; with PFC's local non-viscous damping
 //! F_d = -alpha |F| sign(v) per degree of freedom (Eq. B.66-B.69).
+//!
+//! One fused pass per chunk of bodies: gather each pebble's contact force (its own row's sum plus
+//! the lower-triangle slots, in partner order), sum the pebbles onto the body, damp, advance, move
+//! the pebbles with the body, and measure how far they have gone since the neighbour list was
+//! built.
 
 use crate::body::{Particles, DOF_ROT, DOF_X, DOF_Y};
-use crate::math::{cross, Real, Vec2};
+use crate::contact::ContactStore;
+use crate::forces::PebbleAccum;
+use crate::math::{cross, omega_cross, rotate, Real, Vec2};
 use crate::state::BodyDamping;
 use rayon::prelude::*;
 
@@ -25,6 +32,8 @@ pub struct BodyEnergy {
     pub kinetic_rotation: Real,
     /// Largest speed at t + dt/2 [m/s] (instability check).
     pub max_speed: Real,
+    /// Largest squared displacement of a pebble since the neighbour list was built [m^2].
+    pub max_displacement_squared: Real,
 }
 
 impl std::ops::Add for BodyEnergy {
@@ -37,6 +46,9 @@ impl std::ops::Add for BodyEnergy {
             kinetic_translation: self.kinetic_translation + o.kinetic_translation,
             kinetic_rotation: self.kinetic_rotation + o.kinetic_rotation,
             max_speed: self.max_speed.max(o.max_speed),
+            max_displacement_squared: self
+                .max_displacement_squared
+                .max(o.max_displacement_squared),
         }
     }
 }
@@ -53,18 +65,48 @@ fn sign(x: Real) -> Real {
     }
 }
 
-/// Sums pebble forces onto their bodies, damps, and advances the bodies by one step.
+/// Splits `slice` at the pebble boundaries of the body chunks.
+fn split_by_bodies<'a, T>(
+    mut slice: &'a mut [T],
+    pebble_start: &[u32],
+    n_bodies: usize,
+) -> Vec<&'a mut [T]> {
+    let mut out = Vec::with_capacity(n_bodies.div_ceil(CHUNK));
+    let mut offset = 0usize;
+    for c in 0..n_bodies.div_ceil(CHUNK) {
+        let end = pebble_start[((c + 1) * CHUNK).min(n_bodies)] as usize;
+        let (head, tail) = slice.split_at_mut(end - offset);
+        out.push(head);
+        slice = tail;
+        offset = end;
+    }
+    out
+}
+
+/// Gathers the pebble forces, sums them onto their bodies, damps, advances the bodies by one
+/// step and moves their pebbles.
 pub fn integrate_bodies(
     particles: &mut Particles,
+    store: &ContactStore,
+    accum: &[PebbleAccum],
     gravity: Vec2,
     damping: BodyDamping,
     dt: Real,
 ) -> BodyEnergy {
-    let pebbles = &particles.pebbles;
     let b = &mut particles.bodies;
+    let p = &mut particles.pebbles;
+    let n = b.pos.len();
     let alpha = damping.local;
     let c = damping.viscous_rate;
     let start = &b.pebble_start;
+    let pairs = &store.pairs;
+    let built = &store.pos_at_build;
+    let offsets = &p.offset;
+    let p_pos = split_by_bodies(&mut p.pos, start, n);
+    let p_vel = split_by_bodies(&mut p.vel, start, n);
+    let p_omega = split_by_bodies(&mut p.omega, start, n);
+    let p_force = split_by_bodies(&mut p.force, start, n);
+    let p_torque = split_by_bodies(&mut p.torque, start, n);
     let partials: Vec<BodyEnergy> = (
         b.pos.par_chunks_mut(CHUNK),
         b.angle.par_chunks_mut(CHUNK),
@@ -72,60 +114,100 @@ pub fn integrate_bodies(
         b.omega.par_chunks_mut(CHUNK),
         b.force.par_chunks_mut(CHUNK),
         b.torque.par_chunks_mut(CHUNK),
+        p_pos.into_par_iter(),
+        p_vel.into_par_iter(),
+        p_omega.into_par_iter(),
+        p_force.into_par_iter(),
+        p_torque.into_par_iter(),
     )
         .into_par_iter()
         .enumerate()
-        .map(|(chunk, (pos, angle, vel, omega, force, torque))| {
-            let mut e = BodyEnergy::default();
-            for k in 0..pos.len() {
-                let body = chunk * CHUNK + k;
-                let (m, inertia, fixed) = (b.mass[body], b.inertia[body], b.fixed[body]);
-                // Resultant of the pebble forces about the centre of mass.
-                let mut f_contact = Vec2::zeros();
-                let mut t_contact = 0.0;
-                for p in start[body] as usize..start[body + 1] as usize {
-                    f_contact += pebbles.force[p];
-                    t_contact +=
-                        cross(pebbles.pos[p] - pos[k], pebbles.force[p]) + pebbles.torque[p];
+        .map(
+            |(chunk, (pos, angle, vel, omega, force, torque, pp, pv, pw, pf, pt))| {
+                let mut e = BodyEnergy::default();
+                let first_pebble = start[chunk * CHUNK] as usize;
+                for k in 0..pos.len() {
+                    let body = chunk * CHUNK + k;
+                    let (m, inertia, fixed) = (b.mass[body], b.inertia[body], b.fixed[body]);
+                    let pebbles = start[body] as usize..start[body + 1] as usize;
+                    // Gather, then the resultant about the centre of mass.
+                    let mut f_contact = Vec2::zeros();
+                    let mut t_contact = 0.0;
+                    for q in pebbles.clone() {
+                        let a = &accum[q];
+                        let mut fq = a.force;
+                        let mut tq = a.torque;
+                        for &s in &pairs.lower_slot
+                            [pairs.lower_start[q] as usize..pairs.lower_start[q + 1] as usize]
+                        {
+                            let slot = &pairs.slots[s as usize];
+                            fq -= slot.force;
+                            tq += slot.torque_other;
+                        }
+                        let local = q - first_pebble;
+                        pf[local] = fq;
+                        pt[local] = tq;
+                        f_contact += fq;
+                        t_contact += cross(pp[local] - pos[k], fq) + tq;
+                    }
+                    force[k] = f_contact;
+                    torque[k] = t_contact;
+                    let f = f_contact + m * gravity;
+                    let v: Vec2 = vel[k];
+                    let w = omega[k];
+                    let f_local = Vec2::new(
+                        -alpha * f.x.abs() * sign(v.x),
+                        -alpha * f.y.abs() * sign(v.y),
+                    );
+                    let t_local = -alpha * t_contact.abs() * sign(w);
+                    let f_viscous = -c * m * v;
+                    let t_viscous = -c * inertia * w;
+                    let mut v_new: Vec2 = v + (f + f_local + f_viscous) * (dt / m);
+                    let mut w_new = w + (t_contact + t_local + t_viscous) * (dt / inertia);
+                    if fixed & DOF_X != 0 {
+                        v_new.x = 0.0;
+                    }
+                    if fixed & DOF_Y != 0 {
+                        v_new.y = 0.0;
+                    }
+                    if fixed & DOF_ROT != 0 {
+                        w_new = 0.0;
+                    }
+                    let v_mid: Vec2 = (v + v_new) * 0.5;
+                    let w_mid = 0.5 * (w + w_new);
+                    e.body_work -= m * gravity.dot(&v_mid) * dt;
+                    e.damping_local -= (f_local.dot(&v_mid) + t_local * w_mid) * dt;
+                    e.damping_viscous -= (f_viscous.dot(&v_mid) + t_viscous * w_mid) * dt;
+                    e.kinetic_translation += 0.5 * m * v_new.norm_squared();
+                    e.kinetic_rotation += 0.5 * inertia * w_new * w_new;
+                    e.max_speed = e.max_speed.max(v_new.norm());
+                    vel[k] = v_new;
+                    omega[k] = w_new;
+                    pos[k] += v_new * dt;
+                    angle[k] += w_new * dt;
+                    // Move the pebbles with the body.
+                    for q in pebbles {
+                        let local = q - first_pebble;
+                        let offset = offsets[q];
+                        if offset.x == 0.0 && offset.y == 0.0 {
+                            pp[local] = pos[k];
+                            pv[local] = v_new;
+                        } else {
+                            let arm = rotate(offset, angle[k]);
+                            pp[local] = pos[k] + arm;
+                            pv[local] = v_new + omega_cross(w_new, arm);
+                        }
+                        pw[local] = w_new;
+                        if let Some(p0) = built.get(q) {
+                            e.max_displacement_squared = e
+                                .max_displacement_squared
+                                .max((pp[local] - p0).norm_squared());
+                        }
+                    }
                 }
-                force[k] = f_contact;
-                torque[k] = t_contact;
-                let f = f_contact + m * gravity;
-                let v: Vec2 = vel[k];
-                let w = omega[k];
-                let f_local = Vec2::new(
-                    -alpha * f.x.abs() * sign(v.x),
-                    -alpha * f.y.abs() * sign(v.y),
-                );
-                let t_local = -alpha * t_contact.abs() * sign(w);
-                let f_viscous = -c * m * v;
-                let t_viscous = -c * inertia * w;
-                let mut v_new: Vec2 = v + (f + f_local + f_viscous) * (dt / m);
-                let mut w_new = w + (t_contact + t_local + t_viscous) * (dt / inertia);
-                if fixed & DOF_X != 0 {
-                    v_new.x = 0.0;
-                }
-                if fixed & DOF_Y != 0 {
-                    v_new.y = 0.0;
-                }
-                if fixed & DOF_ROT != 0 {
-                    w_new = 0.0;
-                }
-                let v_mid: Vec2 = (v + v_new) * 0.5;
-                let w_mid = 0.5 * (w + w_new);
-                e.body_work -= m * gravity.dot(&v_mid) * dt;
-                e.damping_local -= (f_local.dot(&v_mid) + t_local * w_mid) * dt;
-                e.damping_viscous -= (f_viscous.dot(&v_mid) + t_viscous * w_mid) * dt;
-                e.kinetic_translation += 0.5 * m * v_new.norm_squared();
-                e.kinetic_rotation += 0.5 * inertia * w_new * w_new;
-                e.max_speed = e.max_speed.max(v_new.norm());
-                vel[k] = v_new;
-                omega[k] = w_new;
-                pos[k] += v_new * dt;
-                angle[k] += w_new * dt;
-            }
-            e
-        })
+                e
+            },
+        )
         .collect();
     partials
         .into_iter()
