@@ -104,3 +104,46 @@ fn a_corrupt_checkpoint_is_an_error_not_a_panic() {
     let err = checkpoint::from_bytes(b"hello").unwrap_err().to_string();
     assert!(err.contains("not a granular checkpoint"), "{err}");
 }
+
+/// The contact history survives neighbour-list rebuilds: the rebuild schedule is invisible in the
+/// results, so a skin that forces a rebuild almost every step and one that rarely rebuilds give
+/// bitwise-equal states (a lost shear force would change the trajectory at once).
+#[test]
+fn rebuild_schedule_does_not_change_results() {
+    let mut tight = mixed_bed();
+    tight.params.skin = 2e-5;
+    let mut loose = mixed_bed();
+    loose.params.skin = 2e-3;
+    let a = run_cpu(&tight, 1, 2_000);
+    let b = run_cpu(&loose, 2, 2_000);
+    assert!(
+        a.contacts.rebuilds > 3 * b.contacts.rebuilds,
+        "{} vs {} rebuilds",
+        a.contacts.rebuilds,
+        b.contacts.rebuilds
+    );
+    assert_eq!(a.state_hash(), b.state_hash());
+    // Contacts with shear history existed.
+    assert!(a
+        .contacts
+        .pairs
+        .slots
+        .iter()
+        .any(|s| s.history.shear_force != 0.0));
+}
+
+/// Regression: the energy ledger, too, is independent of the rebuild schedule - a pair or wall
+/// contact that separates by more than the skin in one step is kept until its last step's work is
+/// settled, and a wall slot keeps its contact normal across a rebuild.
+#[test]
+fn rebuild_schedule_does_not_change_the_energy_ledger() {
+    let base = rained_bed(300, 0.2, 0.002, 0.004, 0.3, 0.7, 42);
+    let mut tight = base.clone();
+    tight.params.skin = 2e-5;
+    let mut loose = base;
+    loose.params.skin = 2e-3;
+    let a = run_cpu(&tight, 1, 1_000);
+    let b = run_cpu(&loose, 1, 1_000);
+    assert_eq!(a.particles, b.particles);
+    assert_eq!(a.energy, b.energy);
+}

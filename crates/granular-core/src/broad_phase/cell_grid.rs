@@ -125,6 +125,7 @@ pub fn rebuild(store: &mut ContactStore, pebbles: &PebbleSet, walls: &WallSet) {
         fill[c as usize] += 1;
     }
 
+    let old_pairs = &store.pairs;
     // Rows of pebble chunks, built in parallel and concatenated in order.
     let pos = &pebbles.pos;
     let radius = &pebbles.radius;
@@ -153,7 +154,17 @@ pub fn rebuild(store: &mut ContactStore, pebbles: &PebbleSet, walls: &WallSet) {
                         }
                     }
                 }
+                // Keep pairs whose last step's work is still to be settled (they touched in the
+                // last step and may have moved apart by more than the skin since).
+                if i + 1 < old_pairs.start.len() {
+                    for s in old_pairs.row(i) {
+                        if old_pairs.slots[s].deferred.active {
+                            row.push(old_pairs.slots[s].other);
+                        }
+                    }
+                }
                 row.sort_unstable();
+                row.dedup();
                 counts.push(row.len() as u32);
                 others.extend_from_slice(&row);
             }
@@ -194,8 +205,17 @@ pub fn rebuild(store: &mut ContactStore, pebbles: &PebbleSet, walls: &WallSet) {
         .into_par_iter()
         .with_min_len(ROW_CHUNK)
         .map(|i| {
+            let old = &store.walls;
+            let pending = |e: usize| {
+                i + 1 < old.start.len()
+                    && old
+                        .row(i)
+                        .any(|s| old.slots[s].element as usize == e && old.slots[s].deferred.active)
+            };
             (0..elements.len())
-                .filter(|&e| element_distance(&elements[e], pos[i]) < radius[i] + skin)
+                .filter(|&e| {
+                    element_distance(&elements[e], pos[i]) < radius[i] + skin || pending(e)
+                })
                 .map(|e| e as u32)
                 .collect()
         })
@@ -220,6 +240,7 @@ pub fn rebuild(store: &mut ContactStore, pebbles: &PebbleSet, walls: &WallSet) {
         |a, b| {
             b.history = a.history;
             b.deferred = a.deferred;
+            b.normal = a.normal;
         },
     );
     store.walls.start = wstart;
