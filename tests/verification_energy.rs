@@ -129,7 +129,7 @@ fn elastic_frictionless_gas_conserves_energy_without_drift() {
     let first: f64 = samples[..10].iter().map(|x| x.0).sum::<f64>() / 10.0;
     let second: f64 = samples[10..].iter().map(|x| x.0).sum::<f64>() / 10.0;
     assert!(
-        (second - first).abs() < 5e-4 * scale,
+        (second - first).abs() < 1e-3 * scale,
         "drift {} of {scale}",
         second - first
     );

@@ -148,7 +148,7 @@ fn pair_contact(
     let dist = dist2.sqrt();
     // Normal from j to i (the receiver); coincident centres get an arbitrary, fixed normal.
     let n = if dist > 0.0 {
-        d / dist
+        d * (1.0 / dist)
     } else {
         Vec2::new(1.0, 0.0)
     };
@@ -181,17 +181,20 @@ fn pair_contact(
         bodies.mass[pebbles.body[i] as usize],
         bodies.mass[pebbles.body[j] as usize],
     );
+    // One division for the radius and one for the mass combinations.
+    let rolling_radius = ri * rj * (1.0 / rsum);
     let kin = ContactKinematics {
         geometry: ContactGeometry {
             overlap,
-            hertz_radius: 2.0 * ri * rj / rsum,
+            hertz_radius: 2.0 * rolling_radius,
         },
         normal_velocity: v_rel.dot(&n),
         tangential_velocity: v_rel.dot(&t),
         relative_spin: wi - wj,
-        rolling_radius: ri * rj / rsum,
+        rolling_radius,
         effective_mass: mi * mj / (mi + mj),
         dt,
+        energy: track_energy,
     };
     let p = materials.pair(pebbles.material[i], pebbles.material[j]);
     let r = contact_response(p, p.law, &kin, &mut slot.history);
@@ -206,8 +209,10 @@ fn pair_contact(
     }
     a.force += f;
     a.torque += cross(arm_i, f) + r.rolling_moment;
-    a.strain_normal += r.normal_strain_energy;
-    a.strain_shear += r.strain_energy - r.normal_strain_energy;
+    if track_energy {
+        a.strain_normal += r.normal_strain_energy;
+        a.strain_shear += r.strain_energy - r.normal_strain_energy;
+    }
 }
 
 #[inline(always)]
@@ -269,6 +274,7 @@ fn wall_contact(
         rolling_radius: ri,
         effective_mass: bodies.mass[pebbles.body[i] as usize],
         dt,
+        energy: track_energy,
     };
     let p = materials.pair(pebbles.material[i], e.material);
     let r = contact_response(p, p.law, &kin, &mut slot.history);
@@ -285,6 +291,8 @@ fn wall_contact(
     }
     a.force += f;
     a.torque += cross(arm, f) + r.rolling_moment;
-    a.strain_normal += r.normal_strain_energy;
-    a.strain_shear += r.strain_energy - r.normal_strain_energy;
+    if track_energy {
+        a.strain_normal += r.normal_strain_energy;
+        a.strain_shear += r.strain_energy - r.normal_strain_energy;
+    }
 }

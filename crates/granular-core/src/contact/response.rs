@@ -30,6 +30,8 @@ pub struct ContactKinematics {
     pub effective_mass: Real,
     /// Time step [s].
     pub dt: Real,
+    /// Whether the energy terms (strain energy) are wanted.
+    pub energy: bool,
 }
 
 /// The persistent state of one contact (PFC's incremental shear force). A bond (later issue) adds
@@ -51,16 +53,11 @@ pub struct ContactResponse {
     pub shear_force: Real,
     /// Rolling-resistance moment on the receiver [N m].
     pub rolling_moment: Real,
-    /// Elastic energy stored now (normal + shear + rolling) [J].
+    /// Elastic energy stored now (normal + shear + rolling) [J]; the normal part only unless
+    /// `energy` was asked for.
     pub strain_energy: Real,
     /// The normal spring's part of `strain_energy` [J].
     pub normal_strain_energy: Real,
-    /// Energy dissipated by Coulomb slip (and rolling slip) this step, estimated with the
-    /// velocity the shear update used (PFC's formula) [J]. The ledger uses the mid-step work
-    /// instead, see [`DeferredWork`].
-    pub slip_work: Real,
-    /// Energy dissipated by the dashpots this step, with the same velocity [J].
-    pub damping_work: Real,
     /// Normal tangent stiffness [N/m].
     pub normal_stiffness: Real,
     /// Shear stiffness [N/m].
@@ -103,14 +100,9 @@ pub fn contact_response(
     } else {
         shear_trial
     };
-    let mut slip_work = if sliding && ks > 0.0 {
-        -0.5 * (shear_old + shear_new) * (shear_new - shear_trial) / ks
-    } else {
-        0.0
-    };
     h.shear_force = shear_new;
     let mut strain_energy = normal.strain_energy;
-    if ks > 0.0 {
+    if k.energy && ks > 0.0 {
         strain_energy += 0.5 * shear_new * shear_new / ks;
     }
 
@@ -129,9 +121,6 @@ pub fn contact_response(
         let shear_damping = 2.0 * p.shear_damping * (k.effective_mass * ks).sqrt();
         shear_force -= shear_damping * k.tangential_velocity;
     }
-    let damping_work = -((normal_force - normal.force) * k.normal_velocity
-        + (shear_force - shear_new) * k.tangential_velocity)
-        * dt;
 
     // Rolling resistance (linear, PFC rrlinear).
     let mut rolling_moment = 0.0;
@@ -149,8 +138,7 @@ pub fn contact_response(
         } else {
             moment_trial
         };
-        if kr > 0.0 {
-            slip_work += -0.5 * (moment_old + moment_new) * (moment_new - moment_trial) / kr;
+        if k.energy && kr > 0.0 {
             strain_energy += 0.5 * moment_new * moment_new / kr;
         }
         h.rolling_moment = moment_new;
@@ -163,8 +151,6 @@ pub fn contact_response(
         rolling_moment,
         strain_energy,
         normal_strain_energy: normal.strain_energy,
-        slip_work,
-        damping_work,
         normal_stiffness: normal.tangent_stiffness,
         shear_stiffness: ks,
         sliding,
