@@ -134,3 +134,40 @@ fn elastic_frictionless_gas_conserves_energy_without_drift() {
         second - first
     );
 }
+
+/// External loads on bodies (e.g. the rig's side-panel friction) accelerate them by F/m and the
+/// ledger books their work as `applied`: a disk pushed by 0.2 N for 0.5 s in free space reaches
+/// v = F t / m and the applied work equals its kinetic energy.
+#[test]
+fn applied_body_loads_do_work_the_ledger_books() {
+    let mut state = state_with(quiet_params(1e-4), grain(1e5, 1e5, 0.3, 0.0, 0.0), 0.3);
+    let g = state.materials.id("grain").unwrap();
+    let b = state
+        .particles
+        .add_disk(
+            &state.materials,
+            g,
+            Vec2::zeros(),
+            0.01,
+            MassModel::default(),
+        )
+        .unwrap();
+    state.particles.bodies.applied_force[b] = Vec2::new(0.2, 0.0);
+    state.particles.bodies.applied_torque[b] = 1e-4;
+    let s = run_cpu(&state, 1, 5_000);
+    let body = &s.particles.bodies;
+    let (m, inertia) = (body.mass[b], body.inertia[b]);
+    assert!(rel(body.vel[b].x, 0.2 * 0.5 / m) < 1e-9, "v = F t / m");
+    assert!(
+        rel(body.omega[b], 1e-4 * 0.5 / inertia) < 1e-9,
+        "omega = M t / I"
+    );
+    let e = &s.energy;
+    assert!(
+        rel(e.applied, e.kinetic()) < 1e-9,
+        "applied work {} = kinetic {}",
+        e.applied,
+        e.kinetic()
+    );
+    assert!(e.residual().abs() < 1e-12 * e.applied);
+}

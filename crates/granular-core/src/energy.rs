@@ -4,7 +4,8 @@
 //! parts); `body` is the work done *against* gravity (the potential energy gained); `friction`
 //! and `damping` are energies dissipated (>= 0 in the sum); `strain` and `kinetic` are the
 //! current stored energies. The balance is
-//! `boundary + initial = body + strain + kinetic + friction + damping`, and
+//! `boundary + applied + initial = body + strain + kinetic + friction + damping` (`applied`: the
+//! work of external loads put on the bodies, zero unless some are), and
 //! [`EnergyLedger::residual`] is the left side minus the right side.
 //!
 //! Discretisation: every work increment uses the mid-step velocity (v(t - dt/2) + v(t + dt/2)) / 2,
@@ -22,6 +23,9 @@ pub struct EnergyLedger {
     pub boundary: Vec<[Real; 2]>,
     /// Work done against gravity (potential energy gained).
     pub body: Real,
+    /// Work of external loads applied to the bodies (e.g. the rig's side-panel friction).
+    #[serde(default)]
+    pub applied: Real,
     /// Current strain energy in the normal springs.
     pub strain_normal: Real,
     /// Current strain energy in the shear (and rolling) springs.
@@ -65,15 +69,16 @@ impl EnergyLedger {
     pub fn damping(&self) -> Real {
         self.damping_local + self.damping_viscous
     }
-    /// boundary + initial - (body + strain + kinetic + friction + damping).
+    /// boundary + applied + initial - (body + strain + kinetic + friction + damping).
     pub fn residual(&self) -> Real {
-        self.boundary_total() + self.initial
+        self.boundary_total() + self.applied + self.initial
             - (self.body + self.strain() + self.kinetic() + self.friction() + self.damping())
     }
     /// The largest magnitude among the terms, a scale for the residual.
     pub fn scale(&self) -> Real {
         [
             self.boundary_total().abs(),
+            self.applied.abs(),
             self.initial.abs(),
             self.body.abs(),
             self.strain(),

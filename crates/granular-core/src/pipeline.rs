@@ -212,6 +212,7 @@ impl CpuPipeline {
             e.damping_viscous += sums.0[4] + body_energy.damping_viscous;
             e.damping_local += body_energy.damping_local;
             e.body += body_energy.body_work;
+            e.applied += body_energy.applied_work;
             e.kinetic_translation = body_energy.kinetic_translation;
             e.kinetic_rotation = body_energy.kinetic_rotation;
         }

@@ -493,6 +493,7 @@ mod tests {
             damping_viscous: 0.5,
             initial: 0.0,
             started: true,
+            applied: 0.0,
         };
         let s = EnergyShares::of(&e).unwrap();
         assert_eq!(s.boundary, 100.0);

@@ -63,6 +63,11 @@ pub struct BodySet {
     pub torque: Vec<Real>,
     /// Fixed degrees of freedom (bits [`DOF_X`], [`DOF_Y`], [`DOF_ROT`]).
     pub fixed: Vec<u8>,
+    /// External force applied to the body every step, e.g. the side-panel friction of the rig
+    /// (the energy ledger books its work as `applied`) [N].
+    pub applied_force: Vec<Vec2>,
+    /// External moment about the centre of mass [N m].
+    pub applied_torque: Vec<Real>,
     /// First pebble of each body; the pebbles of body b are `pebble_start[b]..pebble_start[b+1]`.
     pub pebble_start: Vec<u32>,
     /// A stable identifier (creation order).
@@ -143,6 +148,8 @@ impl Particles {
         b.force.push(Vec2::zeros());
         b.torque.push(0.0);
         b.fixed.push(0);
+        b.applied_force.push(Vec2::zeros());
+        b.applied_torque.push(0.0);
         b.id.push(id);
         b.pos.len() - 1
     }

@@ -22,6 +22,8 @@ const CHUNK: usize = 512;
 pub struct BodyEnergy {
     /// Work done against gravity [J].
     pub body_work: Real,
+    /// Work of the applied (external) body loads [J].
+    pub applied_work: Real,
     /// Dissipated by local damping [J].
     pub damping_local: Real,
     /// Dissipated by body viscous damping [J].
@@ -41,6 +43,7 @@ impl std::ops::Add for BodyEnergy {
     fn add(self, o: BodyEnergy) -> BodyEnergy {
         BodyEnergy {
             body_work: self.body_work + o.body_work,
+            applied_work: self.applied_work + o.applied_work,
             damping_local: self.damping_local + o.damping_local,
             damping_viscous: self.damping_viscous + o.damping_viscous,
             kinetic_translation: self.kinetic_translation + o.kinetic_translation,
@@ -152,18 +155,20 @@ pub fn integrate_bodies(
                     }
                     force[k] = f_contact;
                     torque[k] = t_contact;
-                    let f = f_contact + m * gravity;
+                    let (f_applied, t_applied) = (b.applied_force[body], b.applied_torque[body]);
+                    let f = f_contact + m * gravity + f_applied;
+                    let t_total = t_contact + t_applied;
                     let v: Vec2 = vel[k];
                     let w = omega[k];
                     let f_local = Vec2::new(
                         -alpha * f.x.abs() * sign(v.x),
                         -alpha * f.y.abs() * sign(v.y),
                     );
-                    let t_local = -alpha * t_contact.abs() * sign(w);
+                    let t_local = -alpha * t_total.abs() * sign(w);
                     let f_viscous = -c * m * v;
                     let t_viscous = -c * inertia * w;
                     let mut v_new: Vec2 = v + (f + f_local + f_viscous) * (dt / m);
-                    let mut w_new = w + (t_contact + t_local + t_viscous) * (dt / inertia);
+                    let mut w_new = w + (t_total + t_local + t_viscous) * (dt / inertia);
                     if fixed & DOF_X != 0 {
                         v_new.x = 0.0;
                     }
@@ -176,6 +181,7 @@ pub fn integrate_bodies(
                     let v_mid: Vec2 = (v + v_new) * 0.5;
                     let w_mid = 0.5 * (w + w_new);
                     e.body_work -= m * gravity.dot(&v_mid) * dt;
+                    e.applied_work += (f_applied.dot(&v_mid) + t_applied * w_mid) * dt;
                     e.damping_local -= (f_local.dot(&v_mid) + t_local * w_mid) * dt;
                     e.damping_viscous -= (f_viscous.dot(&v_mid) + t_viscous * w_mid) * dt;
                     e.kinetic_translation += 0.5 * m * v_new.norm_squared();

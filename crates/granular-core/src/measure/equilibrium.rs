@@ -16,7 +16,8 @@ pub struct UnbalancedRatios {
     pub contacts: usize,
 }
 
-/// The unbalanced-force ratios of the last step (unbalanced force = contact resultant + weight;
+/// The unbalanced-force ratios of the last step (unbalanced force = contact resultant + weight +
+/// applied load;
 /// bodies with a fixed degree of freedom are left out).
 pub fn unbalanced_force_ratios(state: &State) -> UnbalancedRatios {
     let b = &state.particles.bodies;
@@ -26,7 +27,7 @@ pub fn unbalanced_force_ratios(state: &State) -> UnbalancedRatios {
         if b.fixed[k] != 0 {
             continue;
         }
-        let f = (b.force[k] + b.mass[k] * g).norm();
+        let f = (b.force[k] + b.mass[k] * g + b.applied_force[k]).norm();
         sum_unbalanced += f;
         max_unbalanced = max_unbalanced.max(f);
         n_bodies += 1;
