@@ -6,7 +6,7 @@ setup:
 	@scripts/setup.sh
 
 demo: setup
-	cargo run --release -p granular-cli -- bench --preset settle-10k
+	cargo run --release -p granular-cli -- run scenarios/blade_push.toml --out runs/blade_push --force
 
 test: setup
 	cargo test --workspace --release

@@ -2,7 +2,7 @@
 # Installs the system packages granular needs, when they are missing. Run as root it uses apt-get;
 # otherwise it prints what to install. Idempotent and quiet when everything is present.
 set -euo pipefail
-packages=(pkg-config fonts-dejavu-core)
+packages=(pkg-config fonts-dejavu-core libhdf5-dev python3-venv)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
@@ -18,3 +18,13 @@ if [ ${#missing[@]} -gt 0 ]; then
   fi
 fi
 command -v cargo >/dev/null || { echo "setup: cargo not found: install Rust (https://rustup.rs)" >&2; exit 1; }
+
+# Python tools the end-to-end tests read the results with: h5py (HDF5) and vtk (VTK XML reader).
+# A virtual environment in .venv/ (git-ignored); nothing is installed when it is complete.
+root="$(cd "$(dirname "$0")/.." && pwd)"
+venv="$root/.venv"
+if ! "$venv/bin/python" -c "import h5py, vtkmodules.vtkIOXML" >/dev/null 2>&1; then
+  echo "setup: creating $venv with h5py and vtk" >&2
+  python3 -m venv "$venv"
+  "$venv/bin/python" -m pip install -q --disable-pip-version-check -r "$root/tests/python/requirements.txt"
+fi

@@ -3,7 +3,11 @@
 //! expected; failures of a run exit with code 1.
 
 mod bench;
+mod build;
+mod inspect;
+mod output;
 mod plot;
+mod runner;
 mod soil;
 
 use clap::{Parser, Subcommand};
@@ -28,6 +32,14 @@ enum Command {
     /// Classical soil-mechanics predictions for a blade (Rankine, Coulomb, Perumpral,
     /// log-spiral, characteristics, dynamic), charts and slip-line fields.
     Soil(soil::SoilArgs),
+    /// Parse and validate a scenario file and summarise what it would run.
+    Check(runner::CheckArgs),
+    /// Run a scenario: its stages with a progress bar; results in the output directory.
+    Run(runner::RunArgs),
+    /// Continue an interrupted run from its last checkpoint (bitwise as if never stopped).
+    Resume(runner::ResumeArgs),
+    /// Print what a run directory or run.h5 holds.
+    Inspect(inspect::InspectArgs),
 }
 
 /// An error of a command: bad input (exit 2) or a failure while running (exit 1).
@@ -54,6 +66,10 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Bench(args) => bench::run(&args),
         Command::Soil(args) => soil::run(&args).map_err(|e| CliError::Input(e.to_string())),
+        Command::Check(args) => runner::check(&args),
+        Command::Run(args) => runner::run(&args),
+        Command::Resume(args) => runner::resume(&args),
+        Command::Inspect(args) => inspect::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

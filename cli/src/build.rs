@@ -1,0 +1,378 @@
+//! Turns a validated scenario into an engine [`State`]: materials and pairs, walls, particles.
+//! Errors of the engine while building are reported at the scenario entry being built.
+
+use granular_cli::scenario::{self, root, KeyPath, Scenario, SizeSpec};
+use granular_core::body::ClumpTemplate;
+use granular_core::contact::{LawKind, Material, MaterialTable, PairOverride};
+use granular_core::generate::{lattice_fill, rain_fill, Grain, RainFill, SizeDistribution};
+use granular_core::math::Vec2;
+use granular_core::measure::Region;
+use granular_core::prelude::*;
+use granular_core::wall::VelocityProfile;
+
+/// A build failure at a key of the scenario.
+pub type BuildError = (KeyPath, String);
+
+fn at(path: KeyPath) -> impl FnOnce(GranularError) -> BuildError {
+    move |e| (path, e.to_string())
+}
+
+fn v2(p: [f64; 2]) -> Vec2 {
+    Vec2::new(p[0], p[1])
+}
+
+/// The engine's size distribution.
+pub fn distribution(s: &SizeSpec) -> SizeDistribution {
+    match s.distribution.as_str() {
+        "normal" => SizeDistribution::Normal {
+            mean: s.mean.unwrap_or(0.5 * (s.min + s.max)),
+            std_dev: s.std_dev.unwrap_or(0.0),
+            min: s.min,
+            max: s.max,
+        },
+        _ => SizeDistribution::Uniform {
+            min: s.min,
+            max: s.max,
+        },
+    }
+}
+
+/// Mean of a size distribution (of the truncated normal: the untruncated mean, clamped).
+fn mean_of(s: &SizeSpec) -> f64 {
+    match s.distribution.as_str() {
+        "normal" => s.mean.unwrap_or(0.5 * (s.min + s.max)),
+        _ => 0.5 * (s.min + s.max),
+    }
+}
+
+/// Mean square of a size distribution (for the area of a grain).
+fn mean_square(s: &SizeSpec) -> f64 {
+    match s.distribution.as_str() {
+        "normal" => {
+            let m = mean_of(s);
+            let sd = s.std_dev.unwrap_or(0.0);
+            m * m + sd * sd
+        }
+        _ => (s.min * s.min + s.min * s.max + s.max * s.max) / 3.0,
+    }
+}
+
+/// The clump template of a `[[clumps]]` entry.
+pub fn template(s: &Scenario, name: &str) -> Option<ClumpTemplate> {
+    let c = s.clumps.iter().find(|c| c.name == name)?;
+    ClumpTemplate::new(
+        &c.name,
+        &c.disks
+            .iter()
+            .map(|d| (Vec2::new(d[0], d[1]), d[2]))
+            .collect::<Vec<_>>(),
+    )
+    .ok()
+}
+
+/// The number of grains a `[[particles]]` entry asks for.
+pub fn grain_count(s: &Scenario, index: usize) -> usize {
+    let g = &s.particles[index];
+    if let Some(n) = g.count {
+        return n;
+    }
+    let f = g.solid_fraction.unwrap_or(0.0);
+    let area = (g.region[1][0] - g.region[0][0]) * (g.region[1][1] - g.region[0][1]);
+    let grain_area = match (&g.radius, &g.clump, &g.scale) {
+        (Some(r), _, _) => std::f64::consts::PI * mean_square(r),
+        (None, Some(c), Some(sc)) => match template(s, c) {
+            Some(t) => t.properties().area * mean_square(sc),
+            None => return 0,
+        },
+        _ => return 0,
+    };
+    ((f * area / grain_area).round() as usize).max(1)
+}
+
+/// The largest grain radius (pebble radius) of the scenario.
+pub fn largest_radius(s: &Scenario) -> f64 {
+    s.particles
+        .iter()
+        .map(|g| match (&g.radius, &g.clump, &g.scale) {
+            (Some(r), _, _) => r.max,
+            (None, Some(c), Some(sc)) => s
+                .clumps
+                .iter()
+                .find(|t| &t.name == c)
+                .map(|t| t.disks.iter().map(|d| d[2]).fold(0.0, f64::max) * sc.max)
+                .unwrap_or(0.0),
+            _ => 0.0,
+        })
+        .fold(0.0, f64::max)
+}
+
+/// The gravity vector of the scenario.
+pub fn gravity(s: &Scenario) -> Vec2 {
+    let sim = &s.simulation;
+    match (sim.gravity, sim.tilt) {
+        (Some(g), _) => v2(g),
+        (None, Some(t)) => sim.gravity_magnitude * Vec2::new(t.sin(), -t.cos()),
+        (None, None) => Vec2::new(0.0, -sim.gravity_magnitude),
+    }
+}
+
+/// The measurement region of a `[[measurements]]` entry.
+pub fn region(m: &scenario::MeasurementSpec) -> Region {
+    match (m.rect, m.centre, m.radius) {
+        (Some(r), _, _) => Region::Rect {
+            lo: v2(r[0]),
+            hi: v2(r[1]),
+        },
+        (None, Some(c), Some(r)) => Region::Circle {
+            centre: v2(c),
+            radius: r,
+        },
+        _ => Region::Rect {
+            lo: Vec2::zeros(),
+            hi: Vec2::zeros(),
+        },
+    }
+}
+
+/// A velocity profile from a constant velocity or points, with times shifted by `t0`.
+pub fn profile(
+    velocity: Option<[f64; 3]>,
+    points: Option<&Vec<[f64; 4]>>,
+    t0: f64,
+) -> VelocityProfile {
+    match (velocity, points) {
+        (_, Some(p)) => VelocityProfile::PiecewiseLinear(
+            p.iter().map(|q| [q[0] + t0, q[1], q[2], q[3]]).collect(),
+        ),
+        (Some(v), None) => VelocityProfile::Constant {
+            vx: v[0],
+            vy: v[1],
+            omega: v[2],
+        },
+        (None, None) => VelocityProfile::default(),
+    }
+}
+
+/// Builds the initial state (walls and generated particles, not yet settled).
+pub fn build_state(s: &Scenario) -> std::result::Result<State, BuildError> {
+    let sim = &s.simulation;
+    let materials: Vec<Material> = s
+        .materials
+        .iter()
+        .map(|m| {
+            let law = LawKind::from_name(&m.law).unwrap_or_default();
+            let mut out = match law {
+                LawKind::HertzMindlin => Material::hertz(
+                    &m.name,
+                    m.density.unwrap_or(0.0),
+                    m.shear_modulus.unwrap_or(0.0),
+                    m.poisson.unwrap_or(0.0),
+                    m.friction,
+                ),
+                _ => Material::linear(
+                    &m.name,
+                    m.density.unwrap_or(0.0),
+                    m.kn.unwrap_or(0.0),
+                    m.ks.unwrap_or(0.0),
+                    m.friction,
+                ),
+            };
+            out.normal_damping = m.normal_damping;
+            out.shear_damping = m.shear_damping;
+            out.rolling_friction = m.rolling_friction;
+            if m.rigid {
+                out = out.as_rigid();
+            }
+            out
+        })
+        .collect();
+    let overrides: Vec<PairOverride> = s
+        .pairs
+        .iter()
+        .map(|p| PairOverride {
+            a: p.materials[0].clone(),
+            b: p.materials[1].clone(),
+            friction: p.friction,
+            kn: p.kn,
+            ks: p.ks,
+            normal_damping: p.normal_damping,
+            shear_damping: p.shear_damping,
+            rolling_friction: p.rolling_friction,
+        })
+        .collect();
+    let mut table = MaterialTable::new(materials, overrides).map_err(at(root("materials")))?;
+    if sim.no_tension {
+        table.no_tension = true;
+        table
+            .resolve()
+            .map_err(at(root("simulation").k("no_tension")))?;
+    }
+    let skin = sim.skin.unwrap_or(0.2 * largest_radius(s));
+    let params = SimParams {
+        gravity: gravity(s),
+        time_step: match (sim.time_step, sim.safety_factor) {
+            (Some(dt), _) => TimeStep::Fixed(dt),
+            (None, f) => TimeStep::Auto {
+                safety: f.unwrap_or(0.8),
+            },
+        },
+        allow_unstable_time_step: sim.allow_unstable_time_step,
+        skin,
+        damping: BodyDamping {
+            local: sim.local_damping,
+            viscous_rate: sim.viscous_damping_rate,
+        },
+        mass_model: if sim.mass_model == "sphere" {
+            MassModel::Sphere
+        } else {
+            MassModel::Disk {
+                thickness: sim.thickness,
+            }
+        },
+        time_step_interval: sim.time_step_interval,
+        track_energy: sim.track_energy,
+    };
+    let mut state = State::new(params, table).map_err(at(root("simulation")))?;
+
+    for (i, w) in s.walls.iter().enumerate() {
+        let p = root("walls").i(i);
+        let mut motion = WallMotion {
+            profile: profile(w.velocity, w.profile.as_ref(), 0.0),
+            ..Default::default()
+        };
+        for f in &w.free {
+            match f.as_str() {
+                "x" => motion.x = DofMode::Free,
+                "y" => motion.y = DofMode::Free,
+                _ => motion.rotation = DofMode::Free,
+            }
+        }
+        let body = state
+            .walls
+            .add_body(&w.name, v2(w.position), motion)
+            .map_err(at(p.clone()))?;
+        if !w.free.is_empty() {
+            state
+                .walls
+                .set_dynamics(
+                    body,
+                    w.mass.unwrap_or(0.0),
+                    w.inertia.unwrap_or(0.0),
+                    Vec2::new(w.load[0], w.load[1]),
+                    w.load[2],
+                    w.gravity,
+                )
+                .map_err(at(p.clone()))?;
+        }
+        for (k, e) in w.elements.iter().enumerate() {
+            let p = p.k("elements").i(k);
+            let mat = state
+                .materials
+                .id(&e.material)
+                .map_err(at(p.k("material")))?;
+            let part = e.part.clone().unwrap_or_else(|| e.kind.clone());
+            let res = match e.kind.as_str() {
+                "segment" => state
+                    .walls
+                    .add_segment(
+                        body,
+                        &part,
+                        mat,
+                        v2(e.start.unwrap_or_default()),
+                        v2(e.end.unwrap_or_default()),
+                        e.two_sided,
+                    )
+                    .map(|_| ()),
+                "arc" => state
+                    .walls
+                    .add_arc(
+                        body,
+                        &part,
+                        mat,
+                        v2(e.centre.unwrap_or_default()),
+                        e.radius.unwrap_or(0.0),
+                        e.start_angle.unwrap_or(0.0),
+                        e.sweep.unwrap_or(0.0),
+                        e.inner.unwrap_or(true),
+                        e.two_sided,
+                    )
+                    .map(|_| ()),
+                "polyline" => {
+                    let pts: Vec<Vec2> = e
+                        .points
+                        .as_ref()
+                        .map(|v| v.iter().map(|q| v2(*q)).collect())
+                        .unwrap_or_default();
+                    state
+                        .walls
+                        .add_polyline(
+                            body,
+                            &part,
+                            mat,
+                            &pts,
+                            e.closed.unwrap_or(false),
+                            e.two_sided,
+                        )
+                        .map(|_| ())
+                }
+                _ => state
+                    .walls
+                    .add_box(
+                        body,
+                        mat,
+                        v2(e.lo.unwrap_or_default()),
+                        v2(e.hi.unwrap_or_default()),
+                        e.lid.unwrap_or(false),
+                    )
+                    .map(|_| ()),
+            };
+            res.map_err(at(p))?;
+        }
+    }
+
+    for (i, g) in s.particles.iter().enumerate() {
+        let p = root("particles").i(i);
+        let seed = g.seed.unwrap_or(sim.seed.wrapping_add(i as u64));
+        let count = grain_count(s, i);
+        if g.method == "lattice" {
+            let r = g.radius.as_ref().expect("validated");
+            lattice_fill(
+                &mut state,
+                &g.material,
+                g.region[0][0],
+                g.region[1][0],
+                g.region[0][1],
+                g.spacing.unwrap_or(0.0),
+                count,
+                distribution(r),
+                g.jitter,
+                seed,
+            )
+            .map_err(at(p))?;
+        } else {
+            let grain = match (&g.radius, &g.clump, &g.scale) {
+                (Some(r), _, _) => Grain::Disk(distribution(r)),
+                (None, Some(c), Some(sc)) => Grain::Clump(
+                    template(s, c)
+                        .ok_or_else(|| (p.k("clump"), format!("clump \"{c}\" is invalid")))?,
+                    distribution(sc),
+                ),
+                _ => return Err((p, "missing radius or clump".into())),
+            };
+            rain_fill(
+                &mut state,
+                &RainFill {
+                    lo: v2(g.region[0]),
+                    hi: v2(g.region[1]),
+                    count,
+                    material: g.material.clone(),
+                    grain,
+                    seed,
+                    attempts: g.attempts,
+                },
+            )
+            .map_err(at(p))?;
+        }
+    }
+    Ok(state)
+}

@@ -1,0 +1,964 @@
+//! `granular check`, `run` and `resume`: the stage loop with records, frames and checkpoints.
+//!
+//! The run's progress (stage, stage start, record counters, the series and frames so far) is
+//! checkpointed beside the engine state, so `resume` continues bitwise: every decision of the loop
+//! depends only on the state and the progress, never on wall-clock time or on where the run was
+//! interrupted.
+
+use crate::build::{self, build_state};
+use crate::output::{self, Frame};
+use crate::CliError;
+use granular_cli::scenario::{self, Scenario};
+use granular_core::backend::{tool_loads_of, Backend, CpuBackend};
+use granular_core::checkpoint;
+use granular_core::measure::{
+    average_stress, coordination_number, porosity, unbalanced_force_ratios,
+};
+use granular_core::state::State;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+/// Set by the Ctrl-C handler.
+static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
+const RUN_MAGIC: &[u8; 8] = b"GRNRUN01";
+
+/// Arguments of `granular check`.
+#[derive(clap::Args)]
+pub struct CheckArgs {
+    /// Scenario file (TOML).
+    file: PathBuf,
+    /// Skip the short timing run used for the run-time estimate.
+    #[arg(long)]
+    no_timing: bool,
+}
+
+/// Arguments of `granular run`.
+#[derive(clap::Args)]
+pub struct RunArgs {
+    /// Scenario file (TOML).
+    file: PathBuf,
+    /// Output directory (default: output.dir of the scenario, else runs/<scenario name>).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Worker threads (default: simulation.threads; 0: one per core).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Backend: cpu (default: simulation.backend).
+    #[arg(long)]
+    backend: Option<String>,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+    /// Overwrite a directory that already holds a run.
+    #[arg(long)]
+    force: bool,
+}
+
+/// Arguments of `granular resume`.
+#[derive(clap::Args)]
+pub struct ResumeArgs {
+    /// Run directory.
+    dir: PathBuf,
+    /// Worker threads (default: simulation.threads).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+/// One finished (or running) stage.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StageLog {
+    /// Name.
+    pub name: String,
+    /// Type.
+    pub kind: String,
+    /// First step.
+    pub start_step: u64,
+    /// Step at its end.
+    pub end_step: u64,
+    /// Time at its start [s].
+    pub start_time: f64,
+    /// Time at its end [s].
+    pub end_time: f64,
+    /// Settle stages: the last unbalanced-force ratio.
+    pub ratio: Option<f64>,
+    /// Settle stages: whether the ratio was reached (else max_steps ended it).
+    pub converged: Option<bool>,
+}
+
+/// The run's progress, checkpointed with the state.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Progress {
+    /// Hash of the scenario text the run was started from.
+    pub scenario_hash: u64,
+    /// Current stage.
+    pub stage: usize,
+    /// Whether the current stage's motions were applied.
+    pub stage_started: bool,
+    /// Finished and current stages.
+    pub stages: Vec<StageLog>,
+    /// Last settle check of the current stage.
+    pub last_ratio: Option<f64>,
+    /// Next step with a series row.
+    pub next_record: u64,
+    /// Next step with a frame (u64::MAX: none).
+    pub next_frame: u64,
+    /// Series columns.
+    pub columns: Vec<String>,
+    /// Series rows.
+    pub rows: Vec<Vec<f64>>,
+    /// Frames so far.
+    pub frames: Vec<Frame>,
+    /// All stages done.
+    pub finished: bool,
+    /// Wall-clock seconds of stepping so far (all sessions).
+    pub wall_clock_s: f64,
+}
+
+fn text_hash(text: &str) -> u64 {
+    // FNV-1a: stable across builds and platforms.
+    let mut h: u64 = 0xcbf29ce484222325;
+    for b in text.as_bytes() {
+        h ^= *b as u64;
+        h = h.wrapping_mul(0x100000001b3);
+    }
+    h
+}
+
+/// Reads and validates a scenario file.
+pub fn load_scenario(file: &Path) -> Result<(Scenario, String), CliError> {
+    let text = std::fs::read_to_string(file).map_err(|e| {
+        CliError::Input(format!("{}: cannot read the scenario: {e}", file.display()))
+    })?;
+    let name = file.display().to_string();
+    let s = scenario::parse(&name, &text).map_err(|e| CliError::Input(e.to_string()))?;
+    Ok((s, text))
+}
+
+/// Builds the initial state, with build errors located in the file.
+pub fn initial_state(s: &Scenario, text: &str, file: &str) -> Result<State, CliError> {
+    let state = build_state(s).map_err(|(path, msg)| {
+        CliError::Input(scenario::located(file, text, &path, &msg).to_string())
+    })?;
+    // Preparing the state for stepping checks the time step against the critical estimate.
+    let mut probe = new_backend(1)?;
+    if let Err(e) = probe.upload(&state) {
+        let key = match &e {
+            granular_core::error::GranularError::InvalidParameter { name, .. }
+                if name == "time_step" =>
+            {
+                if s.simulation.time_step.is_some() {
+                    scenario::root("simulation").k("time_step")
+                } else {
+                    scenario::root("simulation").k("safety_factor")
+                }
+            }
+            _ => scenario::root("simulation"),
+        };
+        return Err(CliError::Input(
+            scenario::located(file, text, &key, &e.to_string()).to_string(),
+        ));
+    }
+    Ok(state)
+}
+
+fn check_backend(name: &str) -> Result<(), CliError> {
+    if name != "cpu" {
+        return Err(CliError::Input(format!(
+            "backend = {name} is not available: expected cpu (the GPU backend is not part of this build)"
+        )));
+    }
+    Ok(())
+}
+
+/// The scenario's backend, with the error located at `simulation.backend`.
+fn scenario_backend(s: &Scenario, text: &str, file: &str) -> Result<(), CliError> {
+    check_backend(&s.simulation.backend).map_err(|e| match e {
+        CliError::Input(m) => CliError::Input(
+            scenario::located(file, text, &scenario::root("simulation").k("backend"), &m)
+                .to_string(),
+        ),
+        other => other,
+    })
+}
+
+fn new_backend(threads: usize) -> Result<CpuBackend, CliError> {
+    Ok(CpuBackend::new(threads)?)
+}
+
+/// Bodies whose force-displacement is plotted.
+fn tools(s: &Scenario) -> Vec<String> {
+    if let Some(t) = &s.output.tools {
+        return t.clone();
+    }
+    s.walls
+        .iter()
+        .filter(|w| {
+            !w.free.is_empty()
+                || w.velocity.is_some_and(|v| v != [0.0; 3])
+                || w.profile.is_some()
+                || s.stages.iter().any(|st| {
+                    st.motion.iter().any(|m| {
+                        m.wall == w.name
+                            && (m.profile.is_some() || m.velocity.is_some_and(|v| v != [0.0; 3]))
+                    })
+                })
+        })
+        .map(|w| w.name.clone())
+        .collect()
+}
+
+fn columns(s: &Scenario, state: &State) -> Vec<String> {
+    let mut c: Vec<String> = ["time", "step", "stage", "dt", "unbalanced_ratio"]
+        .iter()
+        .map(|x| x.to_string())
+        .collect();
+    for b in &state.walls.bodies {
+        for q in ["fx", "fy", "m", "dx", "dy", "angle"] {
+            c.push(format!("{}.{q}", b.name));
+        }
+    }
+    for p in &state.walls.parts {
+        let body = &state.walls.bodies[p.body as usize].name;
+        for q in ["fx", "fy", "m"] {
+            c.push(format!("{body}.{}.{q}", p.name));
+        }
+    }
+    for e in ENERGY_TERMS {
+        c.push(format!("energy.{e}"));
+    }
+    for m in &s.measurements {
+        for r in &m.record {
+            match r.as_str() {
+                "stress" => {
+                    for q in ["sxx", "syy", "sxy"] {
+                        c.push(format!("{}.{q}", m.name));
+                    }
+                }
+                other => c.push(format!("{}.{other}", m.name)),
+            }
+        }
+    }
+    c
+}
+
+const ENERGY_TERMS: [&str; 8] = [
+    "boundary",
+    "body",
+    "strain",
+    "kinetic",
+    "friction",
+    "friction_particle_wall",
+    "damping",
+    "residual",
+];
+
+fn energy_values(state: &State) -> [f64; 8] {
+    let e = &state.energy;
+    [
+        e.boundary_total(),
+        e.body,
+        e.strain(),
+        e.kinetic(),
+        e.friction(),
+        e.friction_particle_wall,
+        e.damping(),
+        e.residual(),
+    ]
+}
+
+fn row(s: &Scenario, state: &State, stage: usize) -> Vec<f64> {
+    let ub = unbalanced_force_ratios(state).mean;
+    let mut r = vec![
+        state.time,
+        state.step as f64,
+        stage as f64,
+        state.dt,
+        if ub.is_finite() { ub } else { f64::NAN },
+    ];
+    for b in tool_loads_of(state) {
+        r.extend([
+            b.force.x,
+            b.force.y,
+            b.moment,
+            b.displacement.x,
+            b.displacement.y,
+        ]);
+        r.push(
+            state
+                .walls
+                .bodies
+                .iter()
+                .find(|w| w.name == b.name)
+                .map(|w| w.angle)
+                .unwrap_or(0.0),
+        );
+    }
+    for p in &state.walls.parts {
+        r.extend([p.force.x, p.force.y, p.moment]);
+    }
+    r.extend(energy_values(state));
+    for m in &s.measurements {
+        let region = build::region(m);
+        for q in &m.record {
+            match q.as_str() {
+                "porosity" => r.push(porosity(state, &region)),
+                "coordination" => r.push(coordination_number(state, Some(&region)).per_body),
+                _ => {
+                    let st = average_stress(state, &region);
+                    r.extend([st[0][0], st[1][1], st[0][1]]);
+                }
+            }
+        }
+    }
+    r
+}
+
+/// `granular check FILE`.
+pub fn check(args: &CheckArgs) -> Result<(), CliError> {
+    let (s, text) = load_scenario(&args.file)?;
+    let file = args.file.display().to_string();
+    scenario_backend(&s, &text, &file)?;
+    let state = initial_state(&s, &text, &file)?;
+    let mut cpu = new_backend(s.simulation.threads)?;
+    cpu.upload(&state)
+        .map_err(|e| CliError::Input(format!("{file}: {e}")))?;
+    let dt = cpu.state().map(|s| s.dt).unwrap_or(0.0);
+    let n = state.particles.bodies.len();
+    let pebbles = state.particles.pebbles.len();
+    println!("{file}: ok (format version {})", s.input.version);
+    if !s.input.title.is_empty() {
+        println!("  title:      {}", s.input.title);
+    }
+    println!(
+        "  particles:  {n} bodies ({pebbles} disks) from {} generation request(s), {} material(s), {} clump template(s)",
+        s.particles.len(),
+        s.materials.len(),
+        s.clumps.len()
+    );
+    for (k, g) in s.particles.iter().enumerate() {
+        let shape = g
+            .clump
+            .as_deref()
+            .map_or("disks".to_string(), |c| format!("clumps \"{c}\""));
+        println!(
+            "              [{k}] {} {shape} of \"{}\" by {}",
+            build::grain_count(&s, k),
+            g.material,
+            g.method
+        );
+    }
+    println!(
+        "  walls:      {} bodies, {} parts, {} elements",
+        state.walls.bodies.len(),
+        state.walls.parts.len(),
+        state.walls.elements.len()
+    );
+    for w in &s.walls {
+        let motion = if !w.free.is_empty() {
+            format!("dynamic (free {})", w.free.join(", "))
+        } else if w.profile.is_some() {
+            "piecewise-linear velocity".into()
+        } else if let Some(v) = w.velocity {
+            format!("velocity {v:?}")
+        } else {
+            "fixed".into()
+        };
+        println!("              {}: {motion}", w.name);
+    }
+    let kind = match (s.simulation.time_step, s.simulation.safety_factor) {
+        (Some(_), _) => "fixed".to_string(),
+        (None, f) => format!("automatic, safety factor {}", f.unwrap_or(0.8)),
+    };
+    println!("  time step:  {dt:.3e} s ({kind})");
+    let mut lo = 0u64;
+    let mut hi = 0u64;
+    for st in &s.stages {
+        let (a, b, what) = match st.kind.as_str() {
+            "settle" => (
+                st.check_every.max(st.min_steps.unwrap_or(0)),
+                st.max_steps.unwrap_or(0),
+                format!(
+                    "settle to ratio {} (at most {} steps)",
+                    st.ratio.unwrap_or(0.0),
+                    st.max_steps.unwrap_or(0)
+                ),
+            ),
+            _ => {
+                let steps = st
+                    .steps
+                    .unwrap_or_else(|| (st.duration.unwrap_or(0.0) / dt).ceil() as u64);
+                let what = match st.duration {
+                    Some(d) => format!("run {d} s (~{steps} steps)"),
+                    None => format!("run {steps} steps"),
+                };
+                (steps, steps, what)
+            }
+        };
+        lo += a;
+        hi += b;
+        let motions: Vec<String> = st
+            .motion
+            .iter()
+            .map(|m| match m.velocity {
+                Some(v) => format!("{} at {v:?}", m.wall),
+                None => format!("{} on a profile", m.wall),
+            })
+            .collect();
+        let motions = if motions.is_empty() {
+            String::new()
+        } else {
+            format!("; moves {}", motions.join(", "))
+        };
+        println!("  stage:      {}: {what}{motions}", st.name);
+    }
+    println!("  steps:      {lo} to {hi} (settle stages end at equilibrium)");
+    if !args.no_timing && n > 0 {
+        let t0 = Instant::now();
+        let probe = 20u64;
+        cpu.step(probe)
+            .map_err(|e| CliError::Run(format!("{file}: {e}")))?;
+        let per_step = t0.elapsed().as_secs_f64() / probe as f64;
+        println!(
+            "  run time:   ~{:.0} s to ~{:.0} s on {} thread(s) ({:.2} ms/step timed on the generated sample; a settled, denser bed with more contacts runs up to a few times slower)",
+            per_step * lo as f64,
+            per_step * hi as f64,
+            cpu.threads(),
+            per_step * 1e3,
+        );
+    }
+    println!(
+        "  output:     series every {} steps, {}, checkpoint every {} steps",
+        s.output.record_every,
+        if s.output.frame_every > 0 {
+            format!("a frame every {} steps", s.output.frame_every)
+        } else {
+            "a final frame".into()
+        },
+        s.output.checkpoint_every
+    );
+    Ok(())
+}
+
+struct Session<'a> {
+    s: &'a Scenario,
+    text: &'a str,
+    dir: PathBuf,
+    quiet: bool,
+    threads: usize,
+}
+
+fn write_checkpoint(dir: &Path, state: &State, p: &Progress) -> Result<(), CliError> {
+    let prog = bincode::serialize(p).map_err(|e| CliError::Run(e.to_string()))?;
+    let st = checkpoint::to_bytes(state)?;
+    let mut bytes = RUN_MAGIC.to_vec();
+    bytes.extend((prog.len() as u64).to_le_bytes());
+    bytes.extend(prog);
+    bytes.extend(st);
+    checkpoint::write_atomic(&dir.join("checkpoint.bin"), &bytes)?;
+    output::write_csv(&dir.join("series.csv"), &p.columns, &p.rows).map_err(CliError::Run)
+}
+
+/// Reads DIR/checkpoint.bin.
+pub fn read_checkpoint(dir: &Path) -> Result<(Progress, State), CliError> {
+    let path = dir.join("checkpoint.bin");
+    let bytes = std::fs::read(&path).map_err(|e| {
+        CliError::Input(format!(
+            "{}: no checkpoint to resume from: {e}",
+            path.display()
+        ))
+    })?;
+    let bad = || CliError::Input(format!("{}: not a granular run checkpoint", path.display()));
+    if bytes.len() < 16 || &bytes[..8] != RUN_MAGIC {
+        return Err(bad());
+    }
+    let n = u64::from_le_bytes(bytes[8..16].try_into().unwrap()) as usize;
+    if bytes.len() < 16 + n {
+        return Err(bad());
+    }
+    let p: Progress = bincode::deserialize(&bytes[16..16 + n]).map_err(|_| bad())?;
+    let st = checkpoint::from_bytes(&bytes[16 + n..]).map_err(|_| bad())?;
+    Ok((p, st))
+}
+
+fn apply_stage_motions(s: &Scenario, stage: usize, state: &mut State) -> Result<(), CliError> {
+    let t0 = state.time;
+    for m in &s.stages[stage].motion {
+        let id = state.walls.body_id(&m.wall)?;
+        let b = &mut state.walls.bodies[id as usize];
+        b.motion.profile = build::profile(m.velocity, m.profile.as_ref(), t0);
+    }
+    Ok(())
+}
+
+enum StageState {
+    Done {
+        ratio: Option<f64>,
+        converged: Option<bool>,
+    },
+    /// Steps to the next decision point.
+    Steps(u64),
+}
+
+fn stage_state(s: &Scenario, p: &Progress, state: &State) -> StageState {
+    let st = &s.stages[p.stage];
+    let log = p.stages.last().expect("stage started");
+    let done = state.step - log.start_step;
+    match st.kind.as_str() {
+        "settle" => {
+            let max = st.max_steps.unwrap_or(0);
+            if done > 0 && done % st.check_every == 0 || done >= max {
+                let r = p.last_ratio.unwrap_or(f64::INFINITY);
+                let converged = r < st.ratio.unwrap_or(0.0) && done >= st.min_steps.unwrap_or(0);
+                if converged || done >= max {
+                    return StageState::Done {
+                        ratio: p.last_ratio,
+                        converged: Some(converged),
+                    };
+                }
+            }
+            let to_check = st.check_every - done % st.check_every;
+            StageState::Steps(to_check.min(max - done))
+        }
+        _ => match (st.steps, st.duration) {
+            (Some(n), _) => {
+                if done >= n {
+                    StageState::Done {
+                        ratio: None,
+                        converged: None,
+                    }
+                } else {
+                    StageState::Steps(n - done)
+                }
+            }
+            (None, Some(d)) => {
+                let elapsed = state.time - log.start_time;
+                let dt = state.dt.max(f64::MIN_POSITIVE);
+                if elapsed >= d - 0.5 * dt {
+                    StageState::Done {
+                        ratio: None,
+                        converged: None,
+                    }
+                } else {
+                    StageState::Steps((((d - elapsed) / dt).round() as u64).max(1))
+                }
+            }
+            _ => StageState::Done {
+                ratio: None,
+                converged: None,
+            },
+        },
+    }
+}
+
+fn stage_len(s: &Scenario, stage: usize, dt: f64) -> u64 {
+    let st = &s.stages[stage];
+    match (st.kind.as_str(), st.steps, st.duration) {
+        ("settle", _, _) => st.max_steps.unwrap_or(0),
+        (_, Some(n), _) => n,
+        (_, None, Some(d)) => (d / dt.max(f64::MIN_POSITIVE)).round() as u64,
+        _ => 0,
+    }
+}
+
+fn progress_bar(quiet: bool) -> indicatif::ProgressBar {
+    if quiet {
+        return indicatif::ProgressBar::hidden();
+    }
+    let pb = indicatif::ProgressBar::with_draw_target(
+        Some(0),
+        indicatif::ProgressDrawTarget::stderr_with_hz(4),
+    );
+    pb.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{prefix:>12} [{bar:30}] {pos}/{len} steps  {msg}  ETA {eta}",
+        )
+        .expect("template")
+        .progress_chars("=> "),
+    );
+    pb
+}
+
+/// The stage loop. Returns Ok(true) when finished, Ok(false) when interrupted.
+fn drive(sess: &Session, cpu: &mut CpuBackend, p: &mut Progress) -> Result<bool, CliError> {
+    let s = sess.s;
+    let o = &s.output;
+    let pb = progress_bar(sess.quiet);
+    let mut bar_stage = usize::MAX;
+    let started = Instant::now();
+    let clock0 = p.wall_clock_s;
+    let mut rate_t = Instant::now();
+    let mut rate_step = cpu.state().map(|s| s.step).unwrap_or(0);
+    let mut rate = 0.0;
+    let next_checkpoint = |step: u64| (step / o.checkpoint_every + 1) * o.checkpoint_every;
+    loop {
+        if p.stage >= s.stages.len() {
+            p.finished = true;
+            break;
+        }
+        if !p.stage_started {
+            let state = cpu.state_mut().expect("uploaded");
+            apply_stage_motions(s, p.stage, state)?;
+            p.stages.push(StageLog {
+                name: s.stages[p.stage].name.clone(),
+                kind: s.stages[p.stage].kind.clone(),
+                start_step: state.step,
+                end_step: state.step,
+                start_time: state.time,
+                end_time: state.time,
+                ratio: None,
+                converged: None,
+            });
+            p.stage_started = true;
+            p.last_ratio = None;
+        }
+        let state = cpu.state().expect("uploaded");
+        let todo = match stage_state(s, p, state) {
+            StageState::Done { ratio, converged } => {
+                let log = p.stages.last_mut().unwrap();
+                log.end_step = state.step;
+                log.end_time = state.time;
+                log.ratio = ratio;
+                log.converged = converged;
+                if !sess.quiet {
+                    let extra = match (ratio, converged) {
+                        (Some(r), Some(true)) => format!(", settled (ratio {r:.2e})"),
+                        (Some(r), _) => format!(", NOT settled at max_steps (ratio {r:.2e})"),
+                        _ => String::new(),
+                    };
+                    pb.suspend(|| {
+                        eprintln!(
+                            "stage {}: {} steps, t = {:.4} s{extra}",
+                            log.name,
+                            log.end_step - log.start_step,
+                            log.end_time
+                        )
+                    });
+                }
+                p.stage += 1;
+                p.stage_started = false;
+                continue;
+            }
+            StageState::Steps(n) => n,
+        };
+        if bar_stage != p.stage {
+            bar_stage = p.stage;
+            pb.set_prefix(s.stages[p.stage].name.clone());
+            pb.set_length(stage_len(s, p.stage, state.dt));
+            pb.set_position(state.step - p.stages.last().unwrap().start_step);
+            pb.reset_eta();
+        }
+        let step = state.step;
+        let mut chunk = todo
+            .min(p.next_record - step)
+            .min(next_checkpoint(step) - step);
+        if p.next_frame != u64::MAX {
+            chunk = chunk.min(p.next_frame - step);
+        }
+        let chunk = chunk.max(1);
+        cpu.step(chunk).map_err(|e| CliError::Run(e.to_string()))?;
+        let state = cpu.state().expect("uploaded");
+        let step = state.step;
+        let st = &s.stages[p.stage];
+        if st.kind == "settle" {
+            let done = step - p.stages.last().unwrap().start_step;
+            if done % st.check_every == 0 || done >= st.max_steps.unwrap_or(0) {
+                p.last_ratio = Some(unbalanced_force_ratios(state).mean);
+            }
+        }
+        if step >= p.next_record {
+            p.rows.push(row(s, state, p.stage));
+            p.next_record = (step / o.record_every + 1) * o.record_every;
+        }
+        if p.next_frame != u64::MAX && step >= p.next_frame {
+            save_frame(sess, state, p)?;
+            p.next_frame = (step / o.frame_every + 1) * o.frame_every;
+        }
+        let dt_wall = rate_t.elapsed().as_secs_f64();
+        if dt_wall > 0.5 {
+            rate = (step - rate_step) as f64 / dt_wall;
+            rate_t = Instant::now();
+            rate_step = step;
+        }
+        pb.set_position(step - p.stages.last().unwrap().start_step);
+        pb.set_message(format!("t = {:.4} s, {:.0} steps/s", state.time, rate));
+        let interrupted = INTERRUPTED.load(Ordering::SeqCst);
+        if step % o.checkpoint_every == 0 || interrupted {
+            p.wall_clock_s = clock0 + started.elapsed().as_secs_f64();
+            write_checkpoint(&sess.dir, state, p)?;
+        }
+        if interrupted {
+            pb.finish_and_clear();
+            return Ok(false);
+        }
+    }
+    pb.finish_and_clear();
+    p.wall_clock_s = clock0 + started.elapsed().as_secs_f64();
+    Ok(true)
+}
+
+fn save_frame(sess: &Session, state: &State, p: &mut Progress) -> Result<(), CliError> {
+    let index = p.frames.len();
+    let f = output::frame_of(state, index, p.stage);
+    if sess.s.output.vtk {
+        let dir = sess.dir.join("frames");
+        std::fs::create_dir_all(&dir)
+            .map_err(|e| CliError::Run(format!("{}: {e}", dir.display())))?;
+        output::write_particles_vtp(&dir.join(format!("particles_{index:05}.vtp")), &f)
+            .map_err(CliError::Run)?;
+        output::write_walls_vtp(&dir.join(format!("walls_{index:05}.vtp")), state)
+            .map_err(CliError::Run)?;
+    }
+    p.frames.push(f);
+    Ok(())
+}
+
+fn finish(sess: &Session, cpu: &mut CpuBackend, p: &mut Progress) -> Result<(), CliError> {
+    let s = sess.s;
+    let state = cpu.state().expect("uploaded").clone();
+    // The final row and frame, unless the last record already was at this step.
+    if p.rows.last().is_none_or(|r| r[1] != state.step as f64) {
+        p.rows.push(row(s, &state, s.stages.len() - 1));
+    }
+    if p.frames.last().is_none_or(|f| f.step != state.step) {
+        save_frame(sess, &state, p)?;
+    }
+    write_checkpoint(&sess.dir, &state, p)?;
+    let particles = state.particles.bodies.len();
+    let steps = state.step;
+    let e = &state.energy;
+    let summary = serde_json::json!({
+        "scenario": s.input.title,
+        "scenario_version": s.input.version,
+        "complete": true,
+        "particles": particles,
+        "pebbles": state.particles.pebbles.len(),
+        "steps": steps,
+        "simulated_time_s": state.time,
+        "time_step_s": state.dt,
+        "wall_clock_s": p.wall_clock_s,
+        "particle_steps_per_s": if p.wall_clock_s > 0.0 { particles as f64 * steps as f64 / p.wall_clock_s } else { 0.0 },
+        "backend": "cpu",
+        "threads": cpu.threads(),
+        "state_hash": format!("{:016x}", state.state_hash()),
+        "rows": p.rows.len(),
+        "frames": p.frames.len(),
+        "stages": p.stages,
+        "energy": {
+            "boundary": e.boundary_total(),
+            "body": e.body,
+            "strain": e.strain(),
+            "kinetic": e.kinetic(),
+            "friction": e.friction(),
+            "friction_particle_wall": e.friction_particle_wall,
+            "damping": e.damping(),
+            "residual": e.residual(),
+        },
+        "tools": tool_loads_of(&state).iter().map(|b| serde_json::json!({
+            "name": b.name,
+            "force": [b.force.x, b.force.y],
+            "moment": b.moment,
+            "displacement": [b.displacement.x, b.displacement.y],
+        })).collect::<Vec<_>>(),
+    });
+    let summary = serde_json::to_string_pretty(&summary).unwrap();
+    output::write_file(&sess.dir.join("summary.json"), summary.as_bytes())
+        .map_err(CliError::Run)?;
+    if s.output.vtk {
+        let frames: Vec<(usize, f64)> = p.frames.iter().map(|f| (f.index, f.time)).collect();
+        let dir = sess.dir.join("frames");
+        output::write_pvd(&dir.join("particles.pvd"), "particles", &frames)
+            .map_err(CliError::Run)?;
+        output::write_pvd(&dir.join("walls.pvd"), "walls", &frames).map_err(CliError::Run)?;
+    }
+    if s.output.hdf5 {
+        let meta = output::H5Meta {
+            scenario: sess.text,
+            version: s.input.version,
+            summary: &summary,
+            stages: p
+                .stages
+                .iter()
+                .map(|l| {
+                    (
+                        l.name.clone(),
+                        l.kind.clone(),
+                        l.start_step,
+                        l.end_step,
+                        l.start_time,
+                        l.end_time,
+                    )
+                })
+                .collect(),
+        };
+        output::write_h5(
+            &sess.dir.join("run.h5"),
+            &meta,
+            &p.columns,
+            &p.rows,
+            &p.frames,
+        )
+        .map_err(CliError::Run)?;
+    }
+    let mut plots = Vec::new();
+    if s.output.plots {
+        plots = output::write_plots(&sess.dir.join("plots"), &p.columns, &p.rows, &tools(s))
+            .map_err(CliError::Run)?;
+    }
+    if !sess.quiet {
+        eprintln!(
+            "done: {particles} particles, {steps} steps, t = {:.4} s in {:.1} s ({:.3e} particle-steps/s)",
+            state.time,
+            p.wall_clock_s,
+            particles as f64 * steps as f64 / p.wall_clock_s.max(1e-9)
+        );
+        eprintln!("results in {}", sess.dir.display());
+        for pl in plots {
+            eprintln!("  {pl}");
+        }
+    }
+    Ok(())
+}
+
+fn install_ctrlc() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, Ordering::SeqCst));
+    });
+}
+
+fn execute(sess: &Session, state: State, mut p: Progress) -> Result<(), CliError> {
+    let mut cpu = new_backend(sess.threads)?;
+    cpu.upload(&state)
+        .map_err(|e| CliError::Run(e.to_string()))?;
+    install_ctrlc();
+    if !p.finished && !drive(sess, &mut cpu, &mut p)? {
+        return Err(CliError::Run(format!(
+            "interrupted at step {}: checkpoint written; continue with `granular resume {}`",
+            cpu.state().map(|s| s.step).unwrap_or(0),
+            sess.dir.display()
+        )));
+    }
+    finish(sess, &mut cpu, &mut p)
+}
+
+/// `granular run FILE`.
+pub fn run(args: &RunArgs) -> Result<(), CliError> {
+    let (s, text) = load_scenario(&args.file)?;
+    let file = args.file.display().to_string();
+    match &args.backend {
+        Some(b) => check_backend(b)?,
+        None => scenario_backend(&s, &text, &file)?,
+    }
+    let dir = args
+        .out
+        .clone()
+        .or_else(|| s.output.dir.as_ref().map(PathBuf::from))
+        .unwrap_or_else(|| {
+            let stem = args
+                .file
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "run".into());
+            PathBuf::from("runs").join(stem)
+        });
+    if dir.join("checkpoint.bin").exists() && !args.force {
+        return Err(CliError::Input(format!(
+            "{} already holds a run: continue it with `granular resume {}`, or pass --force to start over",
+            dir.display(),
+            dir.display()
+        )));
+    }
+    let state = initial_state(&s, &text, &file)?;
+    std::fs::create_dir_all(&dir).map_err(|e| CliError::Run(format!("{}: {e}", dir.display())))?;
+    for stale in ["summary.json", "run.h5", "series.csv"] {
+        let _ = std::fs::remove_file(dir.join(stale));
+    }
+    let _ = std::fs::remove_dir_all(dir.join("frames"));
+    let _ = std::fs::remove_dir_all(dir.join("plots"));
+    output::write_file(&dir.join("scenario.toml"), text.as_bytes()).map_err(CliError::Run)?;
+    let threads = args.threads.unwrap_or(s.simulation.threads);
+    let p = Progress {
+        scenario_hash: text_hash(&text),
+        stage: 0,
+        stage_started: false,
+        stages: Vec::new(),
+        last_ratio: None,
+        next_record: s.output.record_every,
+        next_frame: if s.output.frame_every > 0 {
+            s.output.frame_every
+        } else {
+            u64::MAX
+        },
+        columns: columns(&s, &state),
+        rows: Vec::new(),
+        frames: Vec::new(),
+        finished: false,
+        wall_clock_s: 0.0,
+    };
+    let sess = Session {
+        s: &s,
+        text: &text,
+        dir,
+        quiet: args.quiet,
+        threads,
+    };
+    // Frame 0: the generated sample.
+    let mut p = p;
+    if s.output.frame_every > 0 {
+        save_frame(&sess, &state, &mut p)?;
+    }
+    // A checkpoint at step 0: a run killed before its first periodic checkpoint can resume.
+    write_checkpoint(&sess.dir, &state, &p)?;
+    execute(&sess, state, p)
+}
+
+/// Removes the temporary files a killed run may have left mid-write (`*.tmp*`, `.*.tmp*`).
+fn remove_stale_temporaries(dir: &Path) {
+    for d in [dir.to_path_buf(), dir.join("frames"), dir.join("plots")] {
+        let Ok(rd) = std::fs::read_dir(&d) else {
+            continue;
+        };
+        for e in rd.flatten() {
+            if e.file_name().to_string_lossy().contains(".tmp") {
+                let _ = std::fs::remove_file(e.path());
+            }
+        }
+    }
+}
+
+/// `granular resume DIR`.
+pub fn resume(args: &ResumeArgs) -> Result<(), CliError> {
+    let file = args.dir.join("scenario.toml");
+    let (s, text) = load_scenario(&file)?;
+    let (p, state) = read_checkpoint(&args.dir)?;
+    remove_stale_temporaries(&args.dir);
+    if p.scenario_hash != text_hash(&text) {
+        return Err(CliError::Input(format!(
+            "{}: the scenario differs from the one the checkpoint was written with",
+            file.display()
+        )));
+    }
+    let sess = Session {
+        s: &s,
+        text: &text,
+        dir: args.dir.clone(),
+        quiet: args.quiet,
+        threads: args.threads.unwrap_or(s.simulation.threads),
+    };
+    if !args.quiet {
+        eprintln!(
+            "resuming {} at step {} (stage {} of {})",
+            args.dir.display(),
+            state.step,
+            (p.stage + 1).min(s.stages.len()),
+            s.stages.len()
+        );
+    }
+    execute(&sess, state, p)
+}

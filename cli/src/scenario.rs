@@ -1,0 +1,1507 @@
+//! Scenario files: the TOML schema (serde, unknown keys rejected), semantic validation, and error
+//! messages located at `FILE:LINE:COL` in the source text. See `scenarios/README.md`.
+//!
+//! Parsing is two steps: serde turns the text into the structs below (syntax errors, unknown
+//! keys, wrong types and missing keys are reported with the span `toml` gives), then
+//! [`validate`] checks values and cross-references and names the offending key by its path,
+//! which is located in the text with `toml_edit`'s spans.
+
+use serde::{Deserialize, Serialize};
+use std::fmt;
+
+/// The scenario-file format version this build reads.
+pub const FORMAT_VERSION: u32 = 1;
+
+/// A whole scenario file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Format version and title.
+    pub input: Input,
+    /// Global simulation settings.
+    #[serde(default)]
+    pub simulation: Simulation,
+    /// Materials of particles and walls.
+    pub materials: Vec<MaterialSpec>,
+    /// Per-material-pair overrides.
+    #[serde(default)]
+    pub pairs: Vec<PairSpec>,
+    /// Clump templates.
+    #[serde(default)]
+    pub clumps: Vec<ClumpSpec>,
+    /// Particle generation requests, in order.
+    #[serde(default)]
+    pub particles: Vec<ParticleSpec>,
+    /// Wall bodies.
+    #[serde(default)]
+    pub walls: Vec<WallSpec>,
+    /// Measurement regions.
+    #[serde(default)]
+    pub measurements: Vec<MeasurementSpec>,
+    /// Stages, run in order.
+    pub stages: Vec<StageSpec>,
+    /// What is written, how often.
+    #[serde(default)]
+    pub output: OutputSpec,
+}
+
+/// `[input]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Input {
+    /// Format version (1).
+    pub version: u32,
+    /// Short title.
+    #[serde(default)]
+    pub title: String,
+    /// Free text.
+    #[serde(default)]
+    pub description: String,
+}
+
+/// `[simulation]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Simulation {
+    /// Fixed time step [s] (else automatic).
+    pub time_step: Option<f64>,
+    /// Safety factor of the automatic time step (0, 1].
+    pub safety_factor: Option<f64>,
+    /// Gravity vector [m/s^2].
+    pub gravity: Option<[f64; 2]>,
+    /// Rig tilt [rad]: gravity of magnitude `gravity_magnitude` rotated by this angle.
+    pub tilt: Option<f64>,
+    /// Magnitude of gravity used with `tilt` [m/s^2].
+    pub gravity_magnitude: f64,
+    /// Base random seed.
+    pub seed: u64,
+    /// Backend name.
+    pub backend: String,
+    /// Worker threads (0: one per core).
+    pub threads: usize,
+    /// Neighbour-list skin [m] (default: 0.2 x the largest grain radius).
+    pub skin: Option<f64>,
+    /// Disk thickness for the mass model [m].
+    pub thickness: f64,
+    /// "disk" (cylinder of `thickness`) or "sphere".
+    pub mass_model: String,
+    /// PFC local damping coefficient [0, 1).
+    pub local_damping: f64,
+    /// Mass-proportional viscous damping rate [1/s].
+    pub viscous_damping_rate: f64,
+    /// Allow a fixed time step above the critical estimate.
+    pub allow_unstable_time_step: bool,
+    /// Steps between re-evaluations of the automatic time step.
+    pub time_step_interval: u64,
+    /// Track the energy ledger.
+    pub track_energy: bool,
+    /// Clip tensile dashpot forces (PFC's no-tension mode).
+    pub no_tension: bool,
+}
+
+impl Default for Simulation {
+    fn default() -> Self {
+        Simulation {
+            time_step: None,
+            safety_factor: None,
+            gravity: None,
+            tilt: None,
+            gravity_magnitude: 9.81,
+            seed: 1,
+            backend: "cpu".into(),
+            threads: 1,
+            skin: None,
+            thickness: 1.0,
+            mass_model: "disk".into(),
+            local_damping: 0.7,
+            viscous_damping_rate: 0.0,
+            allow_unstable_time_step: false,
+            time_step_interval: 100,
+            track_energy: true,
+            no_tension: false,
+        }
+    }
+}
+
+/// `[[materials]]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialSpec {
+    /// Unique name.
+    pub name: String,
+    /// Particle density [kg/m^3] (not for rigid wall materials).
+    pub density: Option<f64>,
+    /// "linear" or "hertz_mindlin".
+    #[serde(default = "default_law")]
+    pub law: String,
+    /// Linear: normal stiffness [N/m].
+    pub kn: Option<f64>,
+    /// Linear: shear stiffness [N/m].
+    pub ks: Option<f64>,
+    /// Hertz-Mindlin: shear modulus [Pa].
+    pub shear_modulus: Option<f64>,
+    /// Hertz-Mindlin: Poisson's ratio.
+    pub poisson: Option<f64>,
+    /// Friction coefficient.
+    #[serde(default)]
+    pub friction: f64,
+    /// Normal dashpot, fraction of critical.
+    #[serde(default)]
+    pub normal_damping: f64,
+    /// Shear dashpot, fraction of critical.
+    #[serde(default)]
+    pub shear_damping: f64,
+    /// Rolling-resistance coefficient.
+    #[serde(default)]
+    pub rolling_friction: f64,
+    /// A wall material.
+    #[serde(default)]
+    pub rigid: bool,
+}
+
+fn default_law() -> String {
+    "linear".into()
+}
+
+/// `[[pairs]]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PairSpec {
+    /// The two material names.
+    pub materials: [String; 2],
+    /// Friction coefficient of the pair.
+    pub friction: Option<f64>,
+    /// Contact normal stiffness [N/m].
+    pub kn: Option<f64>,
+    /// Contact shear stiffness [N/m].
+    pub ks: Option<f64>,
+    /// Normal dashpot ratio.
+    pub normal_damping: Option<f64>,
+    /// Shear dashpot ratio.
+    pub shear_damping: Option<f64>,
+    /// Rolling-resistance coefficient.
+    pub rolling_friction: Option<f64>,
+}
+
+/// `[[clumps]]`: a template of overlapping disks `[x, y, r]` [m].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ClumpSpec {
+    /// Unique name.
+    pub name: String,
+    /// Disks `[x, y, radius]`.
+    pub disks: Vec<[f64; 3]>,
+}
+
+/// A size distribution: `{ distribution = "uniform", min, max }` or
+/// `{ distribution = "normal", mean, std_dev, min, max }`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SizeSpec {
+    /// "uniform" or "normal".
+    #[serde(default = "default_distribution")]
+    pub distribution: String,
+    /// Smallest value.
+    pub min: f64,
+    /// Largest value.
+    pub max: f64,
+    /// Mean (normal).
+    pub mean: Option<f64>,
+    /// Standard deviation (normal).
+    pub std_dev: Option<f64>,
+}
+
+fn default_distribution() -> String {
+    "uniform".into()
+}
+
+/// `[[particles]]`: one generation request.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParticleSpec {
+    /// Particle material.
+    pub material: String,
+    /// "rain" (random non-overlapping placement) or "lattice".
+    #[serde(default = "default_method")]
+    pub method: String,
+    /// Region `[[x0, y0], [x1, y1]]` [m] (lattice: x0..x1 across, rows from y0 up).
+    pub region: [[f64; 2]; 2],
+    /// Number of grains.
+    pub count: Option<usize>,
+    /// Alternative to `count`: solid area fraction of the region (rain only).
+    pub solid_fraction: Option<f64>,
+    /// Disk radius distribution [m].
+    pub radius: Option<SizeSpec>,
+    /// Clump template name (then `scale` is required).
+    pub clump: Option<String>,
+    /// Clump scale distribution.
+    pub scale: Option<SizeSpec>,
+    /// Random seed (default: simulation seed + index of this entry).
+    pub seed: Option<u64>,
+    /// Placement attempts per grain (rain).
+    #[serde(default = "default_attempts")]
+    pub attempts: usize,
+    /// Lattice spacing [m].
+    pub spacing: Option<f64>,
+    /// Lattice x jitter [m].
+    #[serde(default)]
+    pub jitter: f64,
+}
+
+fn default_method() -> String {
+    "rain".into()
+}
+fn default_attempts() -> usize {
+    2000
+}
+
+/// `[[walls]]`: a wall body and its elements.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WallSpec {
+    /// Unique name.
+    pub name: String,
+    /// Reference point (centre of rotation) [m].
+    #[serde(default)]
+    pub position: [f64; 2],
+    /// Initial constant velocity `[vx, vy, omega]` [m/s, m/s, rad/s].
+    pub velocity: Option<[f64; 3]>,
+    /// Initial piecewise-linear velocity `[[t, vx, vy, omega], ...]` (t from the run start).
+    pub profile: Option<Vec<[f64; 4]>>,
+    /// Free degrees of freedom: any of "x", "y", "rotation".
+    #[serde(default)]
+    pub free: Vec<String>,
+    /// Mass [kg] (bodies with free degrees of freedom).
+    pub mass: Option<f64>,
+    /// Moment of inertia about the reference point [kg m^2].
+    pub inertia: Option<f64>,
+    /// Applied load `[fx, fy, moment]` [N, N, N m].
+    #[serde(default)]
+    pub load: [f64; 3],
+    /// Gravity acts on the body's mass.
+    #[serde(default)]
+    pub gravity: bool,
+    /// Elements.
+    pub elements: Vec<ElementSpec>,
+}
+
+/// `[[walls.elements]]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ElementSpec {
+    /// "segment", "arc", "polyline" or "box".
+    #[serde(rename = "type")]
+    pub kind: String,
+    /// Part name (loads are reported per part); boxes name theirs left/floor/right/top.
+    pub part: Option<String>,
+    /// Wall material.
+    pub material: String,
+    /// Segment start [m].
+    pub start: Option<[f64; 2]>,
+    /// Segment end [m].
+    pub end: Option<[f64; 2]>,
+    /// Arc centre [m].
+    pub centre: Option<[f64; 2]>,
+    /// Arc radius [m].
+    pub radius: Option<f64>,
+    /// Arc start angle [rad].
+    pub start_angle: Option<f64>,
+    /// Arc counter-clockwise sweep (0, 2 pi] [rad].
+    pub sweep: Option<f64>,
+    /// Arc active on its concave side.
+    pub inner: Option<bool>,
+    /// Polyline points [m].
+    pub points: Option<Vec<[f64; 2]>>,
+    /// Polyline closed.
+    pub closed: Option<bool>,
+    /// Box lower-left corner [m].
+    pub lo: Option<[f64; 2]>,
+    /// Box upper-right corner [m].
+    pub hi: Option<[f64; 2]>,
+    /// Box with a lid.
+    pub lid: Option<bool>,
+    /// Contacts on both sides.
+    #[serde(default)]
+    pub two_sided: bool,
+}
+
+/// `[[measurements]]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeasurementSpec {
+    /// Unique name (column prefix).
+    pub name: String,
+    /// Rectangle `[[x0, y0], [x1, y1]]` [m].
+    pub rect: Option<[[f64; 2]; 2]>,
+    /// Circle centre [m].
+    pub centre: Option<[f64; 2]>,
+    /// Circle radius [m].
+    pub radius: Option<f64>,
+    /// Any of "porosity", "coordination", "stress".
+    pub record: Vec<String>,
+}
+
+/// `[[stages]]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StageSpec {
+    /// Unique name.
+    pub name: String,
+    /// "settle" (cycle to equilibrium) or "run" (a duration or a number of steps).
+    #[serde(rename = "type")]
+    pub kind: String,
+    /// Run: simulated duration [s].
+    pub duration: Option<f64>,
+    /// Run: number of steps.
+    pub steps: Option<u64>,
+    /// Settle: mean unbalanced-force ratio to reach.
+    pub ratio: Option<f64>,
+    /// Settle: steps between checks.
+    #[serde(default = "default_check_every")]
+    pub check_every: u64,
+    /// Settle: step limit.
+    pub max_steps: Option<u64>,
+    /// Settle: steps before the ratio may end the stage (rained grains must fall first: in free
+    /// fall, impacts make the mean ratio small long before the bed is at rest).
+    pub min_steps: Option<u64>,
+    /// Wall motions set at the start of the stage.
+    #[serde(default)]
+    pub motion: Vec<MotionSpec>,
+}
+
+fn default_check_every() -> u64 {
+    500
+}
+
+/// `[[stages.motion]]`: the prescribed motion of a wall from the stage start on.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MotionSpec {
+    /// Wall body name.
+    pub wall: String,
+    /// Constant velocity `[vx, vy, omega]`.
+    pub velocity: Option<[f64; 3]>,
+    /// Piecewise-linear `[[t, vx, vy, omega], ...]`, t from the stage start.
+    pub profile: Option<Vec<[f64; 4]>>,
+}
+
+/// `[output]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OutputSpec {
+    /// Steps between rows of the series.
+    pub record_every: u64,
+    /// Steps between frames (0: only the final frame).
+    pub frame_every: u64,
+    /// Steps between checkpoints.
+    pub checkpoint_every: u64,
+    /// Write run.h5.
+    pub hdf5: bool,
+    /// Write frames/*.vtp.
+    pub vtk: bool,
+    /// Write PNG plots.
+    pub plots: bool,
+    /// Wall bodies whose force-displacement curve is plotted (default: those that move).
+    pub tools: Option<Vec<String>>,
+    /// Output directory, relative to the working directory (default: runs/<file stem>;
+    /// `--out` overrides it).
+    pub dir: Option<String>,
+}
+
+impl Default for OutputSpec {
+    fn default() -> Self {
+        OutputSpec {
+            record_every: 100,
+            frame_every: 0,
+            checkpoint_every: 10_000,
+            hdf5: true,
+            vtk: true,
+            plots: true,
+            tools: None,
+            dir: None,
+        }
+    }
+}
+
+/// One step of a key path (`materials[1].density`).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Seg {
+    /// A key.
+    Key(String),
+    /// An array index.
+    Index(usize),
+}
+
+/// A key path.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct KeyPath(pub Vec<Seg>);
+
+impl KeyPath {
+    /// `self.key`.
+    pub fn k(&self, key: &str) -> KeyPath {
+        let mut p = self.clone();
+        p.0.push(Seg::Key(key.to_string()));
+        p
+    }
+    /// `self[i]`.
+    pub fn i(&self, i: usize) -> KeyPath {
+        let mut p = self.clone();
+        p.0.push(Seg::Index(i));
+        p
+    }
+}
+
+/// A path from the root: `root("materials").i(0).k("density")`.
+pub fn root(key: &str) -> KeyPath {
+    KeyPath::default().k(key)
+}
+
+impl fmt::Display for KeyPath {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for (n, s) in self.0.iter().enumerate() {
+            match s {
+                Seg::Key(k) if n == 0 => write!(f, "{k}")?,
+                Seg::Key(k) => write!(f, ".{k}")?,
+                Seg::Index(i) => write!(f, "[{i}]")?,
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A located error in a scenario file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScenarioError {
+    /// File name as given.
+    pub file: String,
+    /// 1-based line (0 when unknown).
+    pub line: usize,
+    /// 1-based column (0 when unknown).
+    pub col: usize,
+    /// What is wrong and what is expected.
+    pub message: String,
+}
+
+impl fmt::Display for ScenarioError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.line > 0 {
+            write!(
+                f,
+                "{}:{}:{}: {}",
+                self.file, self.line, self.col, self.message
+            )
+        } else {
+            write!(f, "{}: {}", self.file, self.message)
+        }
+    }
+}
+
+/// 1-based line and column (in characters) of a byte offset.
+pub fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let offset = offset.min(text.len());
+    let mut off = offset;
+    while !text.is_char_boundary(off) {
+        off -= 1;
+    }
+    let before = &text[..off];
+    let line = before.matches('\n').count() + 1;
+    let start = before.rfind('\n').map(|p| p + 1).unwrap_or(0);
+    (line, before[start..].chars().count() + 1)
+}
+
+/// The byte span of the deepest part of `path` found in the text (the key itself when present,
+/// else the closest enclosing table or array element).
+pub fn locate(text: &str, path: &KeyPath) -> Option<std::ops::Range<usize>> {
+    let doc = toml_edit::ImDocument::parse(text).ok()?;
+    locate_in_table(doc.as_table(), &path.0, None)
+}
+
+fn locate_in_table(
+    t: &toml_edit::Table,
+    rest: &[Seg],
+    best: Option<std::ops::Range<usize>>,
+) -> Option<std::ops::Range<usize>> {
+    let Some((first, tail)) = rest.split_first() else {
+        return best;
+    };
+    let Seg::Key(k) = first else {
+        return best;
+    };
+    let Some((key, it)) = t.get_key_value(k) else {
+        return best;
+    };
+    let best = key.span().or(best);
+    if tail.is_empty() {
+        return best;
+    }
+    // Build a throwaway document path for the nested item.
+    match it {
+        toml_edit::Item::ArrayOfTables(a) => {
+            if let Some(Seg::Index(i)) = tail.first() {
+                if let Some(t2) = a.get(*i) {
+                    let b2 = t2.span().or(best);
+                    return locate_in_table(t2, &tail[1..], b2);
+                }
+            }
+            best
+        }
+        toml_edit::Item::Table(t2) => locate_in_table(t2, tail, best),
+        toml_edit::Item::Value(v) => locate_in_value(v, tail, best),
+        toml_edit::Item::None => best,
+    }
+}
+
+fn locate_in_value(
+    v: &toml_edit::Value,
+    rest: &[Seg],
+    best: Option<std::ops::Range<usize>>,
+) -> Option<std::ops::Range<usize>> {
+    let Some((first, tail)) = rest.split_first() else {
+        return best;
+    };
+    match (first, v) {
+        (Seg::Index(i), toml_edit::Value::Array(a)) => match a.get(*i) {
+            Some(e) => locate_in_value(e, tail, e.span().or(best)),
+            None => best,
+        },
+        (Seg::Key(k), toml_edit::Value::InlineTable(t)) => match t.get_key_value(k) {
+            Some((key, e)) => match e.as_value() {
+                Some(v) => locate_in_value(v, tail, key.span().or(best)),
+                None => key.span().or(best),
+            },
+            None => best,
+        },
+        _ => best,
+    }
+}
+
+/// Parses and validates scenario text; `file` names it in messages.
+pub fn parse(file: &str, text: &str) -> Result<Scenario, ScenarioError> {
+    let scenario: Scenario = toml::from_str(text).map_err(|e| {
+        let (line, col) = e.span().map(|s| line_col(text, s.start)).unwrap_or((0, 0));
+        ScenarioError {
+            file: file.to_string(),
+            line,
+            col,
+            message: if e.message().trim().is_empty() {
+                "invalid TOML: expected a key, a table header or a value".to_string()
+            } else {
+                e.message().trim().to_string()
+            },
+        }
+    })?;
+    validate(&scenario).map_err(|(path, message)| located(file, text, &path, &message))?;
+    Ok(scenario)
+}
+
+/// A [`ScenarioError`] for `path` with `message` (prefixed by the path).
+pub fn located(file: &str, text: &str, path: &KeyPath, message: &str) -> ScenarioError {
+    let (line, col) = locate(text, path)
+        .map(|s| line_col(text, s.start))
+        .unwrap_or((0, 0));
+    ScenarioError {
+        file: file.to_string(),
+        line,
+        col,
+        message: format!("{path}: {message}"),
+    }
+}
+
+/// A validation failure: the key and what is wrong with it.
+pub type Invalid = (KeyPath, String);
+
+fn bad<T>(path: KeyPath, message: impl Into<String>) -> Result<T, Invalid> {
+    Err((path, message.into()))
+}
+
+fn finite(path: KeyPath, v: f64) -> Result<(), Invalid> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        bad(path, format!("{v} is not a finite number"))
+    }
+}
+
+fn positive(path: KeyPath, v: f64, what: &str) -> Result<(), Invalid> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        bad(path, format!("{v} is invalid: expected {what} > 0"))
+    }
+}
+
+fn non_negative(path: KeyPath, v: f64, what: &str) -> Result<(), Invalid> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        bad(path, format!("{v} is invalid: expected {what} >= 0"))
+    }
+}
+
+fn point(path: KeyPath, p: [f64; 2]) -> Result<(), Invalid> {
+    finite(path.i(0), p[0])?;
+    finite(path.i(1), p[1])
+}
+
+fn one_of(path: KeyPath, v: &str, allowed: &[&str]) -> Result<(), Invalid> {
+    if allowed.contains(&v) {
+        Ok(())
+    } else {
+        bad(
+            path,
+            format!(
+                "\"{v}\" is not known: expected one of {}",
+                allowed.join(", ")
+            ),
+        )
+    }
+}
+
+fn unique<'a>(
+    path: KeyPath,
+    names: impl Iterator<Item = &'a str>,
+    what: &str,
+) -> Result<(), Invalid> {
+    let mut seen: Vec<&str> = Vec::new();
+    for (i, n) in names.enumerate() {
+        if n.is_empty() {
+            return bad(
+                path.i(i).k("name"),
+                format!("expected a non-empty {what} name"),
+            );
+        }
+        ident(path.i(i).k("name"), n)?;
+        if seen.contains(&n) {
+            return bad(
+                path.i(i).k("name"),
+                format!("\"{n}\" is used twice: expected unique {what} names"),
+            );
+        }
+        seen.push(n);
+    }
+    Ok(())
+}
+
+/// Names become column and dataset names: letters, digits, '_' and '-' only.
+fn ident(path: KeyPath, name: &str) -> Result<(), Invalid> {
+    if name
+        .chars()
+        .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+    {
+        Ok(())
+    } else {
+        bad(
+            path,
+            format!("\"{name}\" is invalid: expected a name of letters, digits, '_' and '-'"),
+        )
+    }
+}
+
+fn region(path: KeyPath, r: [[f64; 2]; 2]) -> Result<(), Invalid> {
+    point(path.i(0), r[0])?;
+    point(path.i(1), r[1])?;
+    if !(r[1][0] > r[0][0] && r[1][1] > r[0][1]) {
+        return bad(
+            path,
+            "expected [[x0, y0], [x1, y1]] with x1 > x0 and y1 > y0",
+        );
+    }
+    Ok(())
+}
+
+fn size(path: KeyPath, s: &SizeSpec) -> Result<(), Invalid> {
+    one_of(
+        path.k("distribution"),
+        &s.distribution,
+        &["uniform", "normal"],
+    )?;
+    positive(path.k("min"), s.min, "min")?;
+    positive(path.k("max"), s.max, "max")?;
+    if s.max < s.min {
+        return bad(
+            path.k("max"),
+            format!("{} is invalid: expected max >= min = {}", s.max, s.min),
+        );
+    }
+    match s.distribution.as_str() {
+        "normal" => {
+            let Some(mean) = s.mean else {
+                return bad(path, "a normal distribution needs mean (and std_dev)");
+            };
+            let Some(sd) = s.std_dev else {
+                return bad(path, "a normal distribution needs std_dev");
+            };
+            if !(mean >= s.min && mean <= s.max) {
+                return bad(
+                    path.k("mean"),
+                    format!("{mean} is invalid: expected min <= mean <= max"),
+                );
+            }
+            non_negative(path.k("std_dev"), sd, "std_dev")?;
+        }
+        _ => {
+            if s.mean.is_some() {
+                return bad(path.k("mean"), "mean is for distribution = \"normal\" only");
+            }
+            if s.std_dev.is_some() {
+                return bad(
+                    path.k("std_dev"),
+                    "std_dev is for distribution = \"normal\" only",
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
+fn profile(path: KeyPath, points: &[[f64; 4]]) -> Result<(), Invalid> {
+    if points.is_empty() {
+        return bad(path, "expected at least one point [t, vx, vy, omega]");
+    }
+    for (k, p) in points.iter().enumerate() {
+        for (c, v) in p.iter().enumerate() {
+            finite(path.i(k).i(c), *v)?;
+        }
+        if k > 0 && p[0] <= points[k - 1][0] {
+            return bad(
+                path.i(k).i(0),
+                format!(
+                    "t = {} is invalid: expected times strictly increasing",
+                    p[0]
+                ),
+            );
+        }
+    }
+    Ok(())
+}
+
+fn forbid<T>(path: KeyPath, v: &Option<T>, why: &str) -> Result<(), Invalid> {
+    if v.is_some() {
+        bad(path, format!("not allowed here: {why}"))
+    } else {
+        Ok(())
+    }
+}
+
+fn need<T: Copy>(path: KeyPath, v: Option<T>, why: &str) -> Result<T, Invalid> {
+    match v {
+        Some(v) => Ok(v),
+        None => bad(path, format!("missing: {why}")),
+    }
+}
+
+/// Checks values and cross-references.
+pub fn validate(s: &Scenario) -> Result<(), Invalid> {
+    if s.input.version != FORMAT_VERSION {
+        return bad(
+            root("input").k("version"),
+            format!(
+                "{} is not supported: expected version = {FORMAT_VERSION}",
+                s.input.version
+            ),
+        );
+    }
+    let sim = &s.simulation;
+    let p = root("simulation");
+    match (sim.time_step, sim.safety_factor) {
+        (Some(_), Some(_)) => {
+            return bad(
+                p.k("safety_factor"),
+                "give either time_step or safety_factor, not both",
+            )
+        }
+        (Some(dt), None) => positive(p.k("time_step"), dt, "a time step [s]")?,
+        (None, Some(f)) => {
+            if !(f > 0.0 && f <= 1.0) {
+                return bad(
+                    p.k("safety_factor"),
+                    format!("{f} is invalid: expected 0 < safety_factor <= 1"),
+                );
+            }
+        }
+        (None, None) => {}
+    }
+    if sim.gravity.is_some() && sim.tilt.is_some() {
+        return bad(p.k("tilt"), "give either gravity or tilt, not both");
+    }
+    if let Some(g) = sim.gravity {
+        point(p.k("gravity"), g)?;
+    }
+    if let Some(t) = sim.tilt {
+        finite(p.k("tilt"), t)?;
+    }
+    non_negative(
+        p.k("gravity_magnitude"),
+        sim.gravity_magnitude,
+        "gravity_magnitude",
+    )?;
+    one_of(p.k("backend"), &sim.backend, &["cpu", "gpu"])?;
+    if let Some(skin) = sim.skin {
+        non_negative(p.k("skin"), skin, "skin")?;
+    }
+    positive(p.k("thickness"), sim.thickness, "thickness [m]")?;
+    one_of(p.k("mass_model"), &sim.mass_model, &["disk", "sphere"])?;
+    if !(sim.local_damping.is_finite() && (0.0..1.0).contains(&sim.local_damping)) {
+        return bad(
+            p.k("local_damping"),
+            format!(
+                "{} is invalid: expected 0 <= local_damping < 1",
+                sim.local_damping
+            ),
+        );
+    }
+    non_negative(
+        p.k("viscous_damping_rate"),
+        sim.viscous_damping_rate,
+        "viscous_damping_rate",
+    )?;
+    if sim.time_step_interval == 0 {
+        return bad(
+            p.k("time_step_interval"),
+            "0 is invalid: expected at least 1 step",
+        );
+    }
+
+    // Materials.
+    let p = root("materials");
+    if s.materials.is_empty() {
+        return bad(p, "expected at least one [[materials]] entry");
+    }
+    unique(
+        p.clone(),
+        s.materials.iter().map(|m| m.name.as_str()),
+        "material",
+    )?;
+    for (i, m) in s.materials.iter().enumerate() {
+        let p = p.i(i);
+        one_of(p.k("law"), &m.law, &["linear", "hertz_mindlin"])?;
+        if m.rigid {
+            forbid(
+                p.k("density"),
+                &m.density,
+                "a rigid (wall) material has no density",
+            )?;
+        } else {
+            positive(
+                p.k("density"),
+                need(
+                    p.clone(),
+                    m.density,
+                    "density [kg/m^3] of a particle material",
+                )?,
+                "density [kg/m^3]",
+            )?;
+        }
+        match m.law.as_str() {
+            "linear" => {
+                forbid(
+                    p.k("shear_modulus"),
+                    &m.shear_modulus,
+                    "shear_modulus is for law = \"hertz_mindlin\"",
+                )?;
+                forbid(
+                    p.k("poisson"),
+                    &m.poisson,
+                    "poisson is for law = \"hertz_mindlin\"",
+                )?;
+                if m.rigid {
+                    non_negative(p.k("kn"), m.kn.unwrap_or(0.0), "kn [N/m]")?;
+                    non_negative(p.k("ks"), m.ks.unwrap_or(0.0), "ks [N/m]")?;
+                } else {
+                    positive(
+                        p.k("kn"),
+                        need(p.clone(), m.kn, "kn [N/m] of a linear material")?,
+                        "kn [N/m]",
+                    )?;
+                    positive(
+                        p.k("ks"),
+                        need(p.clone(), m.ks, "ks [N/m] of a linear material")?,
+                        "ks [N/m]",
+                    )?;
+                }
+            }
+            _ => {
+                forbid(p.k("kn"), &m.kn, "kn is for law = \"linear\"")?;
+                forbid(p.k("ks"), &m.ks, "ks is for law = \"linear\"")?;
+                if !m.rigid {
+                    positive(
+                        p.k("shear_modulus"),
+                        need(
+                            p.clone(),
+                            m.shear_modulus,
+                            "shear_modulus [Pa] of a Hertz-Mindlin material",
+                        )?,
+                        "shear_modulus [Pa]",
+                    )?;
+                    let nu = need(p.clone(), m.poisson, "poisson of a Hertz-Mindlin material")?;
+                    if !(nu.is_finite() && (0.0..0.5).contains(&nu)) {
+                        return bad(
+                            p.k("poisson"),
+                            format!("{nu} is invalid: expected 0 <= poisson < 0.5"),
+                        );
+                    }
+                }
+            }
+        }
+        non_negative(p.k("friction"), m.friction, "friction")?;
+        non_negative(p.k("normal_damping"), m.normal_damping, "normal_damping")?;
+        non_negative(p.k("shear_damping"), m.shear_damping, "shear_damping")?;
+        non_negative(
+            p.k("rolling_friction"),
+            m.rolling_friction,
+            "rolling_friction",
+        )?;
+    }
+    let material = |path: KeyPath, name: &str| -> Result<&MaterialSpec, Invalid> {
+        s.materials.iter().find(|m| m.name == name).map_or_else(
+            || {
+                bad(
+                    path,
+                    format!(
+                        "material \"{name}\" is not defined: expected one of {}",
+                        s.materials
+                            .iter()
+                            .map(|m| m.name.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                )
+            },
+            Ok,
+        )
+    };
+    let particle_laws: Vec<&str> = s
+        .materials
+        .iter()
+        .filter(|m| !m.rigid)
+        .map(|m| m.law.as_str())
+        .collect();
+    if particle_laws.windows(2).any(|w| w[0] != w[1]) {
+        return bad(
+            root("materials"),
+            "all particle materials must use the same contact law",
+        );
+    }
+
+    for (i, pr) in s.pairs.iter().enumerate() {
+        let p = root("pairs").i(i);
+        material(p.k("materials").i(0), &pr.materials[0])?;
+        material(p.k("materials").i(1), &pr.materials[1])?;
+        for (k, v) in [
+            ("friction", pr.friction),
+            ("normal_damping", pr.normal_damping),
+            ("shear_damping", pr.shear_damping),
+            ("rolling_friction", pr.rolling_friction),
+        ] {
+            if let Some(v) = v {
+                non_negative(p.k(k), v, k)?;
+            }
+        }
+        for (k, v) in [("kn", pr.kn), ("ks", pr.ks)] {
+            if let Some(v) = v {
+                positive(p.k(k), v, k)?;
+            }
+        }
+    }
+
+    unique(
+        root("clumps"),
+        s.clumps.iter().map(|c| c.name.as_str()),
+        "clump",
+    )?;
+    for (i, c) in s.clumps.iter().enumerate() {
+        let p = root("clumps").i(i).k("disks");
+        if c.disks.is_empty() {
+            return bad(p, "expected at least one disk [x, y, r]");
+        }
+        for (k, d) in c.disks.iter().enumerate() {
+            finite(p.i(k).i(0), d[0])?;
+            finite(p.i(k).i(1), d[1])?;
+            positive(p.i(k).i(2), d[2], "a disk radius [m]")?;
+        }
+    }
+
+    for (i, g) in s.particles.iter().enumerate() {
+        let p = root("particles").i(i);
+        let m = material(p.k("material"), &g.material)?;
+        if m.rigid {
+            return bad(
+                p.k("material"),
+                format!(
+                    "\"{}\" is a rigid wall material: expected a particle material",
+                    m.name
+                ),
+            );
+        }
+        one_of(p.k("method"), &g.method, &["rain", "lattice"])?;
+        region(p.k("region"), g.region)?;
+        match (&g.radius, &g.clump, &g.scale) {
+            (Some(r), None, None) => size(p.k("radius"), r)?,
+            (None, Some(name), Some(sc)) => {
+                if !s.clumps.iter().any(|c| &c.name == name) {
+                    return bad(
+                        p.k("clump"),
+                        format!("clump \"{name}\" is not defined in [[clumps]]"),
+                    );
+                }
+                if g.method == "lattice" {
+                    return bad(
+                        p.k("clump"),
+                        "lattice filling places disks only: use method = \"rain\"",
+                    );
+                }
+                if s.simulation.mass_model == "sphere" {
+                    return bad(p.k("clump"), "clumps need simulation.mass_model = \"disk\"");
+                }
+                size(p.k("scale"), sc)?;
+            }
+            (Some(_), Some(_), _) => {
+                return bad(
+                    p.k("radius"),
+                    "give radius (disks) or clump + scale, not both",
+                )
+            }
+            (None, Some(_), None) => {
+                return bad(
+                    p.k("clump"),
+                    "a clump needs scale = { min, max } (the size factor)",
+                )
+            }
+            (None, None, Some(_)) => {
+                return bad(p.k("scale"), "scale is for clumps: add clump = \"NAME\"")
+            }
+            (Some(_), None, Some(_)) => {
+                return bad(p.k("scale"), "scale is for clumps; disks take radius only")
+            }
+            (None, None, None) => {
+                return bad(p, "missing: radius = { min, max } (disks) or clump + scale")
+            }
+        }
+        match (g.count, g.solid_fraction) {
+            (Some(_), Some(_)) => {
+                return bad(
+                    p.k("solid_fraction"),
+                    "give count or solid_fraction, not both",
+                )
+            }
+            (Some(0), None) => return bad(p.k("count"), "0 is invalid: expected at least 1 grain"),
+            (Some(_), None) => {}
+            (None, Some(f)) => {
+                if !(f > 0.0 && f < 0.9069) {
+                    return bad(p.k("solid_fraction"), format!("{f} is invalid: expected 0 < solid_fraction < 0.9069 (hexagonal packing)"));
+                }
+                if g.method == "lattice" {
+                    return bad(p.k("solid_fraction"), "lattice filling takes count");
+                }
+            }
+            (None, None) => return bad(p, "missing: count (or solid_fraction)"),
+        }
+        if g.attempts == 0 {
+            return bad(p.k("attempts"), "0 is invalid: expected at least 1 attempt");
+        }
+        if g.method == "lattice" {
+            let sp = need(p.clone(), g.spacing, "spacing [m] of a lattice fill")?;
+            positive(p.k("spacing"), sp, "spacing [m]")?;
+            non_negative(p.k("jitter"), g.jitter, "jitter [m]")?;
+            let rmax = g.radius.as_ref().map(|r| r.max).unwrap_or(0.0);
+            if 2.0 * (rmax + g.jitter) > sp {
+                return bad(
+                    p.k("spacing"),
+                    format!(
+                        "{sp} is invalid: expected spacing >= 2 (radius.max + jitter) = {}",
+                        2.0 * (rmax + g.jitter)
+                    ),
+                );
+            }
+        } else {
+            forbid(
+                p.k("spacing"),
+                &g.spacing,
+                "spacing is for method = \"lattice\"",
+            )?;
+            if g.jitter != 0.0 {
+                return bad(p.k("jitter"), "jitter is for method = \"lattice\"");
+            }
+        }
+    }
+
+    unique(
+        root("walls"),
+        s.walls.iter().map(|w| w.name.as_str()),
+        "wall",
+    )?;
+    for (i, w) in s.walls.iter().enumerate() {
+        let p = root("walls").i(i);
+        point(p.k("position"), w.position)?;
+        if w.velocity.is_some() && w.profile.is_some() {
+            return bad(p.k("profile"), "give velocity or profile, not both");
+        }
+        if let Some(v) = w.velocity {
+            for (c, x) in v.iter().enumerate() {
+                finite(p.k("velocity").i(c), *x)?;
+            }
+        }
+        if let Some(pr) = &w.profile {
+            profile(p.k("profile"), pr)?;
+        }
+        let mut seen = Vec::new();
+        for (k, f) in w.free.iter().enumerate() {
+            one_of(p.k("free").i(k), f, &["x", "y", "rotation"])?;
+            if seen.contains(&f) {
+                return bad(p.k("free").i(k), format!("\"{f}\" is listed twice"));
+            }
+            seen.push(f);
+        }
+        if w.free.is_empty() {
+            forbid(
+                p.k("mass"),
+                &w.mass,
+                "mass is for bodies with free degrees of freedom (free = [...])",
+            )?;
+            forbid(
+                p.k("inertia"),
+                &w.inertia,
+                "inertia is for bodies with a free rotation",
+            )?;
+            if w.load != [0.0; 3] {
+                return bad(
+                    p.k("load"),
+                    "a load acts on free degrees of freedom only (free = [...])",
+                );
+            }
+        } else {
+            positive(
+                p.k("mass"),
+                need(
+                    p.clone(),
+                    w.mass,
+                    "mass [kg] of a body with free degrees of freedom",
+                )?,
+                "mass [kg]",
+            )?;
+            if w.free.iter().any(|f| f == "rotation") {
+                positive(
+                    p.k("inertia"),
+                    need(
+                        p.clone(),
+                        w.inertia,
+                        "inertia [kg m^2] of a body free to rotate",
+                    )?,
+                    "inertia [kg m^2]",
+                )?;
+            } else if let Some(v) = w.inertia {
+                non_negative(p.k("inertia"), v, "inertia")?;
+            }
+            for (c, x) in w.load.iter().enumerate() {
+                finite(p.k("load").i(c), *x)?;
+            }
+        }
+        if w.elements.is_empty() {
+            return bad(
+                p.k("elements"),
+                "expected at least one [[walls.elements]] entry",
+            );
+        }
+        for (k, e) in w.elements.iter().enumerate() {
+            element(&p.k("elements").i(k), e, &material)?;
+        }
+    }
+
+    unique(
+        root("measurements"),
+        s.measurements.iter().map(|m| m.name.as_str()),
+        "measurement",
+    )?;
+    for (i, m) in s.measurements.iter().enumerate() {
+        let p = root("measurements").i(i);
+        match (m.rect, m.centre, m.radius) {
+            (Some(r), None, None) => region(p.k("rect"), r)?,
+            (None, Some(c), Some(r)) => {
+                point(p.k("centre"), c)?;
+                positive(p.k("radius"), r, "radius [m]")?;
+            }
+            (Some(_), _, _) => return bad(p.k("rect"), "give rect or centre + radius, not both"),
+            _ => {
+                return bad(
+                    p,
+                    "missing: rect = [[x0, y0], [x1, y1]] or centre = [x, y] + radius",
+                )
+            }
+        }
+        if m.record.is_empty() {
+            return bad(
+                p.k("record"),
+                "expected at least one of porosity, coordination, stress",
+            );
+        }
+        for (k, r) in m.record.iter().enumerate() {
+            one_of(
+                p.k("record").i(k),
+                r,
+                &["porosity", "coordination", "stress"],
+            )?;
+        }
+    }
+
+    if s.stages.is_empty() {
+        return bad(root("stages"), "expected at least one [[stages]] entry");
+    }
+    unique(
+        root("stages"),
+        s.stages.iter().map(|st| st.name.as_str()),
+        "stage",
+    )?;
+    for (i, st) in s.stages.iter().enumerate() {
+        let p = root("stages").i(i);
+        one_of(p.k("type"), &st.kind, &["settle", "run"])?;
+        match st.kind.as_str() {
+            "settle" => {
+                forbid(
+                    p.k("duration"),
+                    &st.duration,
+                    "a settle stage ends at equilibrium (use ratio, max_steps)",
+                )?;
+                forbid(
+                    p.k("steps"),
+                    &st.steps,
+                    "a settle stage ends at equilibrium (use ratio, max_steps)",
+                )?;
+                positive(
+                    p.k("ratio"),
+                    need(
+                        p.clone(),
+                        st.ratio,
+                        "ratio (the mean unbalanced-force ratio to reach, e.g. 1e-3)",
+                    )?,
+                    "ratio",
+                )?;
+                let max = need(p.clone(), st.max_steps, "max_steps (a step limit)")?;
+                if max == 0 {
+                    return bad(p.k("max_steps"), "0 is invalid: expected at least 1 step");
+                }
+                if st.check_every == 0 {
+                    return bad(p.k("check_every"), "0 is invalid: expected at least 1 step");
+                }
+                if let Some(min) = st.min_steps {
+                    if min > max {
+                        return bad(
+                            p.k("min_steps"),
+                            format!("{min} is invalid: expected min_steps <= max_steps = {max}"),
+                        );
+                    }
+                }
+            }
+            _ => {
+                forbid(p.k("ratio"), &st.ratio, "ratio is for type = \"settle\"")?;
+                forbid(
+                    p.k("max_steps"),
+                    &st.max_steps,
+                    "max_steps is for type = \"settle\"",
+                )?;
+                forbid(
+                    p.k("min_steps"),
+                    &st.min_steps,
+                    "min_steps is for type = \"settle\"",
+                )?;
+                match (st.duration, st.steps) {
+                    (Some(_), Some(_)) => {
+                        return bad(p.k("steps"), "give duration or steps, not both")
+                    }
+                    (Some(d), None) => positive(p.k("duration"), d, "duration [s]")?,
+                    (None, Some(0)) => {
+                        return bad(p.k("steps"), "0 is invalid: expected at least 1 step")
+                    }
+                    (None, Some(_)) => {}
+                    (None, None) => return bad(p, "missing: duration [s] or steps"),
+                }
+            }
+        }
+        for (k, m) in st.motion.iter().enumerate() {
+            let p = p.k("motion").i(k);
+            let Some(w) = s.walls.iter().find(|w| w.name == m.wall) else {
+                return bad(
+                    p.k("wall"),
+                    format!("wall \"{}\" is not defined in [[walls]]", m.wall),
+                );
+            };
+            if w.free.len() == 3 {
+                return bad(
+                    p.k("wall"),
+                    format!("wall \"{}\" has no prescribed degree of freedom", m.wall),
+                );
+            }
+            match (&m.velocity, &m.profile) {
+                (Some(v), None) => {
+                    for (c, x) in v.iter().enumerate() {
+                        finite(p.k("velocity").i(c), *x)?;
+                    }
+                }
+                (None, Some(pr)) => profile(p.k("profile"), pr)?,
+                (Some(_), Some(_)) => {
+                    return bad(p.k("profile"), "give velocity or profile, not both")
+                }
+                (None, None) => return bad(p, "missing: velocity = [vx, vy, omega] or profile"),
+            }
+        }
+    }
+
+    let o = &s.output;
+    let p = root("output");
+    for (k, v) in [
+        ("record_every", o.record_every),
+        ("checkpoint_every", o.checkpoint_every),
+    ] {
+        if v == 0 {
+            return bad(p.k(k), "0 is invalid: expected at least 1 step");
+        }
+    }
+    if o.dir.as_deref() == Some("") {
+        return bad(p.k("dir"), "expected a non-empty directory name");
+    }
+    if let Some(tools) = &o.tools {
+        for (k, t) in tools.iter().enumerate() {
+            if !s.walls.iter().any(|w| &w.name == t) {
+                return bad(
+                    p.k("tools").i(k),
+                    format!("wall \"{t}\" is not defined in [[walls]]"),
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
+fn element<'a>(
+    p: &KeyPath,
+    e: &ElementSpec,
+    material: &dyn Fn(KeyPath, &str) -> Result<&'a MaterialSpec, Invalid>,
+) -> Result<(), Invalid> {
+    one_of(p.k("type"), &e.kind, &["segment", "arc", "polyline", "box"])?;
+    let m = material(p.k("material"), &e.material)?;
+    if !m.rigid {
+        return bad(
+            p.k("material"),
+            format!(
+                "\"{}\" is a particle material: expected a rigid wall material (rigid = true)",
+                m.name
+            ),
+        );
+    }
+    let t = e.kind.as_str();
+    let only = |key: &str, present: bool, kinds: &str| -> Result<(), Invalid> {
+        if present {
+            bad(
+                p.k(key),
+                format!("{key} is for type = {kinds}, not \"{t}\""),
+            )
+        } else {
+            Ok(())
+        }
+    };
+    let is = |k: &str| t == k;
+    only("start", e.start.is_some() && !is("segment"), "\"segment\"")?;
+    only("end", e.end.is_some() && !is("segment"), "\"segment\"")?;
+    only("centre", e.centre.is_some() && !is("arc"), "\"arc\"")?;
+    only("radius", e.radius.is_some() && !is("arc"), "\"arc\"")?;
+    only(
+        "start_angle",
+        e.start_angle.is_some() && !is("arc"),
+        "\"arc\"",
+    )?;
+    only("sweep", e.sweep.is_some() && !is("arc"), "\"arc\"")?;
+    only("inner", e.inner.is_some() && !is("arc"), "\"arc\"")?;
+    only(
+        "points",
+        e.points.is_some() && !is("polyline"),
+        "\"polyline\"",
+    )?;
+    only(
+        "closed",
+        e.closed.is_some() && !is("polyline"),
+        "\"polyline\"",
+    )?;
+    only("lo", e.lo.is_some() && !is("box"), "\"box\"")?;
+    only("hi", e.hi.is_some() && !is("box"), "\"box\"")?;
+    only("lid", e.lid.is_some() && !is("box"), "\"box\"")?;
+    if let Some(part) = &e.part {
+        if is("box") {
+            return bad(
+                p.k("part"),
+                "a box names its parts left, floor, right (and top)",
+            );
+        }
+        if part.is_empty() {
+            return bad(p.k("part"), "expected a non-empty part name");
+        }
+        ident(p.k("part"), part)?;
+    }
+    match t {
+        "segment" => {
+            let a = need(p.clone(), e.start, "start = [x, y] of the segment")?;
+            let b = need(p.clone(), e.end, "end = [x, y] of the segment")?;
+            point(p.k("start"), a)?;
+            point(p.k("end"), b)?;
+            if a == b {
+                return bad(p.k("end"), "expected end different from start");
+            }
+        }
+        "arc" => {
+            point(
+                p.k("centre"),
+                need(p.clone(), e.centre, "centre = [x, y] of the arc")?,
+            )?;
+            positive(
+                p.k("radius"),
+                need(p.clone(), e.radius, "radius [m] of the arc")?,
+                "radius [m]",
+            )?;
+            finite(
+                p.k("start_angle"),
+                need(p.clone(), e.start_angle, "start_angle [rad] of the arc")?,
+            )?;
+            let sw = need(p.clone(), e.sweep, "sweep [rad] of the arc")?;
+            if !(sw > 0.0 && sw <= 2.0 * std::f64::consts::PI) {
+                return bad(
+                    p.k("sweep"),
+                    format!("{sw} is invalid: expected 0 < sweep <= 2 pi [rad]"),
+                );
+            }
+        }
+        "polyline" => {
+            let pts = e.points.as_ref().ok_or_else(|| {
+                (
+                    p.clone(),
+                    "missing: points = [[x, y], ...] of the polyline".to_string(),
+                )
+            })?;
+            if pts.len() < 2 {
+                return bad(
+                    p.k("points"),
+                    format!("{} point(s): expected at least 2", pts.len()),
+                );
+            }
+            for (k, q) in pts.iter().enumerate() {
+                point(p.k("points").i(k), *q)?;
+                if k > 0 && *q == pts[k - 1] {
+                    return bad(
+                        p.k("points").i(k),
+                        "repeats the previous point: expected distinct consecutive points",
+                    );
+                }
+            }
+        }
+        _ => {
+            let lo = need(p.clone(), e.lo, "lo = [x0, y0] of the box")?;
+            let hi = need(p.clone(), e.hi, "hi = [x1, y1] of the box")?;
+            point(p.k("lo"), lo)?;
+            point(p.k("hi"), hi)?;
+            if !(hi[0] > lo[0] && hi[1] > lo[1]) {
+                return bad(
+                    p.k("hi"),
+                    "expected hi above and to the right of lo (x1 > x0, y1 > y0)",
+                );
+            }
+        }
+    }
+    Ok(())
+}

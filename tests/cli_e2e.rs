@@ -1,0 +1,239 @@
+//! End to end through the real binary: `granular run` on a small scenario, then `run.h5` is read
+//! back with Python's h5py and the `.vtp` frames with VTK's own XML reader, and checked against
+//! `series.csv` and `summary.json` (tests/python/check_run.py); `granular inspect` reports it.
+
+#[path = "cli_common.rs"]
+mod common;
+use common::*;
+use std::process::Command;
+
+#[test]
+fn run_writes_outputs_that_h5py_and_vtk_read_back_consistently() {
+    let dir = scratch("e2e");
+    let out = dir.join("run");
+    let o = run(&[
+        "run",
+        "tests/good/tiny_push.toml",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+        "--threads",
+        "2",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    for f in [
+        "summary.json",
+        "series.csv",
+        "run.h5",
+        "checkpoint.bin",
+        "scenario.toml",
+        "frames/particles.pvd",
+        "frames/particles_00000.vtp",
+        "frames/walls_00000.vtp",
+        "plots/force_blade.png",
+        "plots/energy.png",
+    ] {
+        let p = out.join(f);
+        assert!(
+            p.metadata().map(|m| m.len() > 0).unwrap_or(false),
+            "{f} missing"
+        );
+    }
+    // No temporary files left behind.
+    for e in walk(&out) {
+        let name = e.file_name().unwrap().to_string_lossy().to_string();
+        assert!(
+            !name.contains(".tmp"),
+            "temporary file left: {}",
+            e.display()
+        );
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    for k in [
+        "particles",
+        "steps",
+        "simulated_time_s",
+        "wall_clock_s",
+        "particle_steps_per_s",
+        "backend",
+        "threads",
+    ] {
+        assert!(!summary[k].is_null(), "summary lacks {k}");
+    }
+    for k in [
+        "boundary",
+        "body",
+        "strain",
+        "kinetic",
+        "friction",
+        "friction_particle_wall",
+        "damping",
+        "residual",
+    ] {
+        assert!(summary["energy"][k].is_f64(), "summary.energy lacks {k}");
+    }
+    assert_eq!(summary["particles"], 150);
+    assert_eq!(summary["threads"], 2);
+    // The blade moved 0.2 m/s for 3000 steps of 2e-5 s and pushes the material forward.
+    let blade = &summary["tools"][1];
+    assert_eq!(blade["name"], "blade");
+    let dx = blade["displacement"][0].as_f64().unwrap();
+    assert!((dx - 0.012).abs() < 1e-9, "blade displacement {dx}");
+    assert!(
+        blade["force"][0].as_f64().unwrap() > 0.0,
+        "blade force {blade}"
+    );
+
+    let py = Command::new(python())
+        .arg(root().join("tests/python/check_run.py"))
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(py.status.success(), "check_run.py: {}", text(&py));
+    assert!(text(&py).starts_with("ok:"), "{}", text(&py));
+
+    let o = run(&["inspect", out.to_str().unwrap()]);
+    let t = text(&o);
+    assert_eq!(o.status.code(), Some(0), "{t}");
+    for want in [
+        "stages:",
+        "fill (settle)",
+        "push (run)",
+        "series:",
+        "frames:",
+        "residual",
+        "wall body blade",
+    ] {
+        assert!(t.contains(want), "inspect lacks '{want}': {t}");
+    }
+    let o = run(&["inspect", out.join("run.h5").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let o = run(&["inspect", dir.join("nothing").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+}
+
+fn walk(dir: &std::path::Path) -> Vec<std::path::PathBuf> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            out.extend(walk(&p));
+        } else {
+            out.push(p);
+        }
+    }
+    out
+}
+
+#[test]
+fn shipped_incline_verification_rolls_at_two_thirds_g_sin_theta() {
+    let out = scratch("incline").join("run");
+    let o = run(&[
+        "run",
+        "scenarios/verification/incline_roll.toml",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let py = Command::new(python())
+        .arg(root().join("tests/python/check_incline.py"))
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(py.status.success(), "check_incline.py: {}", text(&py));
+}
+
+#[test]
+fn every_input_kind_runs_a_dynamic_lid_lands_and_a_stage_profile_starts_at_the_stage() {
+    let out = scratch("all-features").join("run");
+    let o = run(&[
+        "run",
+        "tests/good/all_features.toml",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["particles"], 84);
+    assert_eq!(s["pebbles"], 60 + 2 * 24);
+    let tool = |name: &str| {
+        s["tools"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|t| t["name"] == name)
+            .unwrap()
+            .clone()
+    };
+    // The lid (free in y, under its weight and a load) came down onto the bed and rests on it.
+    let lid_dy = tool("lid")["displacement"][1].as_f64().unwrap();
+    assert!((-0.06..-0.02).contains(&lid_dy), "lid dy {lid_dy}");
+    assert!(tool("lid")["force"][1].as_f64().unwrap() < 0.0);
+    // Ramp 0 -> 0.1 m/s over the stage's first 10 ms, then 0.1 m/s: 1.5 mm in 20 ms (to a step).
+    let dx = tool("blade")["displacement"][0].as_f64().unwrap();
+    let dt = s["time_step_s"].as_f64().unwrap();
+    assert!((dx - 0.0015).abs() < 0.1 * dt + 1e-9, "blade dx {dx}");
+    let py = Command::new(python())
+        .arg(root().join("tests/python/check_run.py"))
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(py.status.success(), "check_run.py: {}", text(&py));
+}
+
+/// scenarios/settle_box.toml is the benchmark bed of `granular bench`: running it gives bitwise
+/// the state of `granular_core::presets::settle_bed(1000, 1)` after the same 20,000 steps.
+#[test]
+fn settle_box_scenario_is_the_benchmark_preset_bitwise() {
+    use granular_core::prelude::*;
+    let out = scratch("settle-box").join("run");
+    let o = run(&[
+        "run",
+        "scenarios/settle_box.toml",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+        "--threads",
+        "2",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let mut state = granular_core::presets::settle_bed(1000, 1).unwrap();
+    let mut cpu = CpuBackend::new(1).unwrap();
+    cpu.upload(&state).unwrap();
+    cpu.step(granular_core::presets::SETTLE_STEPS).unwrap();
+    cpu.download(&mut state).unwrap();
+    assert_eq!(s["steps"], granular_core::presets::SETTLE_STEPS);
+    assert_eq!(
+        s["state_hash"].as_str().unwrap(),
+        format!("{:016x}", state.state_hash()),
+        "the scenario's bed differs from the preset's"
+    );
+}
+
+#[test]
+fn output_dir_of_the_scenario_is_used_unless_out_is_given() {
+    let dir = scratch("output-dir");
+    let src = std::fs::read_to_string(root().join("tests/good/tiny_push.toml")).unwrap();
+    let src = src.replace("[output]\n", "[output]\ndir = \"here/run1\"\n");
+    std::fs::write(dir.join("s.toml"), src).unwrap();
+    let o = Command::new(granular())
+        .current_dir(&dir)
+        .args(["run", "s.toml", "--quiet"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    assert!(dir.join("here/run1/summary.json").exists());
+    let o = Command::new(granular())
+        .current_dir(&dir)
+        .args(["run", "s.toml", "--quiet", "--out", "elsewhere"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    assert!(dir.join("elsewhere/summary.json").exists());
+}
