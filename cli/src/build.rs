@@ -247,6 +247,21 @@ pub fn build_state(s: &Scenario) -> std::result::Result<State, BuildError> {
                 _ => motion.rotation = DofMode::Free,
             }
         }
+        if let Some(sv) = &w.servo {
+            let servo = DofMode::Servo(granular_core::wall::Servo {
+                target_stress: sv.target_stress,
+                length: sv.length,
+                thickness: sim.thickness,
+                direction: sv.direction,
+                relaxation: sv.relaxation,
+                max_speed: sv.max_speed,
+            });
+            if sv.axis == "x" {
+                motion.x = servo;
+            } else {
+                motion.y = servo;
+            }
+        }
         let body = state
             .walls
             .add_body(&w.name, v2(w.position), motion)

@@ -281,8 +281,35 @@ pub struct WallSpec {
     /// Gravity acts on the body's mass.
     #[serde(default)]
     pub gravity: bool,
+    /// A servo that holds a normal stress on the material along one axis (oedometer lid,
+    /// shear-box top platen).
+    pub servo: Option<ServoSpec>,
     /// Elements.
     pub elements: Vec<ElementSpec>,
+}
+
+/// `servo = { ... }` of a wall body: PFC's servo, v = G (sigma_target - sigma),
+/// G = relaxation x length x thickness / (sum of contact kn x dt).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ServoSpec {
+    /// "x" or "y".
+    pub axis: String,
+    /// Target compressive stress [Pa].
+    pub target_stress: f64,
+    /// Loaded length of the wall [m] (stress = force / (length x thickness)).
+    pub length: f64,
+    /// +1 or -1: the direction along the axis in which the wall pushes into the material.
+    pub direction: f64,
+    /// Relaxation factor, 0 < alpha <= 1 (PFC: 0.5).
+    #[serde(default = "default_relaxation")]
+    pub relaxation: f64,
+    /// Largest speed the servo may command [m/s].
+    pub max_speed: f64,
+}
+
+fn default_relaxation() -> f64 {
+    0.5
 }
 
 /// `[[walls.elements]]`.
@@ -1143,6 +1170,28 @@ pub fn validate(s: &Scenario) -> Result<(), Invalid> {
         }
         if let Some(pr) = &w.profile {
             profile(p.k("profile"), pr)?;
+        }
+        if let Some(sv) = &w.servo {
+            let q = p.k("servo");
+            one_of(q.k("axis"), &sv.axis, &["x", "y"])?;
+            if w.free.iter().any(|f| f == &sv.axis) {
+                return bad(q.k("axis"), format!("\"{}\" is also listed in free: a degree of freedom is free or servo-controlled, not both", sv.axis));
+            }
+            positive(q.k("target_stress"), sv.target_stress, "target stress [Pa]")?;
+            positive(q.k("length"), sv.length, "loaded length [m]")?;
+            positive(q.k("max_speed"), sv.max_speed, "largest speed [m/s]")?;
+            if sv.direction != 1.0 && sv.direction != -1.0 {
+                return bad(q.k("direction"), format!("direction = {} is invalid: expected +1 or -1 (the direction in which the wall pushes into the material)", sv.direction));
+            }
+            if !(sv.relaxation > 0.0 && sv.relaxation <= 1.0) {
+                return bad(
+                    q.k("relaxation"),
+                    format!(
+                        "relaxation = {} is invalid: expected 0 < relaxation <= 1",
+                        sv.relaxation
+                    ),
+                );
+            }
         }
         let mut seen = Vec::new();
         for (k, f) in w.free.iter().enumerate() {
