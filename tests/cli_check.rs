@@ -21,6 +21,13 @@ fn good_fixtures_and_shipped_scenarios_pass_check() {
     let mut files = toml_files("tests/good");
     files.extend(toml_files("scenarios"));
     files.extend(toml_files("scenarios/verification"));
+    let thesis = toml_files("scenarios/thesis");
+    assert!(
+        thesis.len() >= 60,
+        "scenarios/thesis: {} files",
+        thesis.len()
+    );
+    files.extend(thesis);
     assert!(files.len() >= 6, "fixtures missing: {files:?}");
     for f in files {
         let o = run(&["check", "--no-timing", f.to_str().unwrap()]);
@@ -166,4 +173,47 @@ fn readme_annotated_example_passes_check() {
     std::fs::write(&file, &block[a..b]).unwrap();
     let o = run(&["check", "--no-timing", file.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+}
+
+/// scenarios/thesis holds the whole run matrix: blades alpha 60/70/80/90 x h 100..350 mm in corn
+/// and wheat, buckets beta 0/10/20 x Wb 49.1/93.2/138.3/202.1 N; each blade run carries the
+/// Table 4.1 comparison parameters and each bucket run its Wb and tilt.
+#[test]
+fn thesis_run_matrix_is_shipped() {
+    let dir = root().join("scenarios/thesis");
+    for (m, phi, delta, rho) in [
+        ("corn", "26.4", "14.3", "778"),
+        ("wheat", "23", "15.8", "703"),
+    ] {
+        for a in [60, 70, 80, 90] {
+            for h in [100, 150, 200, 250, 300, 350] {
+                let f = dir.join(format!("blade_{m}_a{a}_h{h}.toml"));
+                let s = std::fs::read_to_string(&f)
+                    .unwrap_or_else(|_| panic!("{} missing", f.display()));
+                for want in [
+                    format!("alpha_deg = {a}.0"),
+                    format!("depth = {:.3}", h as f64 / 1000.0),
+                    format!("phi_deg = {phi}"),
+                    format!("delta_deg = {delta}"),
+                    format!("bulk_density = {rho}"),
+                    "velocity = [0.01, 0.0, 0.0]".to_string(),
+                ] {
+                    assert!(s.contains(&want), "{}: lacks {want}", f.display());
+                }
+            }
+        }
+    }
+    for b in [0, 10, 20] {
+        for w in ["49.1", "93.2", "138.3", "202.1"] {
+            let f = dir.join(format!("bucket_corn_b{b}_w{}.toml", w.replace('.', "p")));
+            let s =
+                std::fs::read_to_string(&f).unwrap_or_else(|_| panic!("{} missing", f.display()));
+            assert!(
+                s.contains(&format!("rig_tilt_deg = {b}.0")),
+                "{}",
+                f.display()
+            );
+            assert!(s.contains(&format!("weight = {w}")), "{}", f.display());
+        }
+    }
 }

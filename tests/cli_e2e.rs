@@ -237,3 +237,181 @@ fn output_dir_of_the_scenario_is_used_unless_out_is_given() {
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
     assert!(dir.join("elsewhere/summary.json").exists());
 }
+
+fn series(dir: &std::path::Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let csv = std::fs::read_to_string(dir.join("series.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|v| v.parse::<f64>().unwrap()).collect())
+        .collect();
+    (header, rows)
+}
+
+/// A `[[blades]]` blade (built by the rig crate) cut through a tiny bed, then `granular compare`:
+/// its parts are in series.csv and sum to the body; the DEM mean it prints is the mean of
+/// series.csv's blade.fx over the second half of the travel, and every prediction it prints is
+/// `granular soil METHOD`'s (soil-mech's functions) for the same phi, delta, alpha, h, B, density.
+#[test]
+fn blade_run_compares_with_the_soil_mechanics_predictions() {
+    let out = scratch("compare").join("run");
+    let o = run(&[
+        "run",
+        "tests/good/tiny_blade.toml",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let (header, rows) = series(&out);
+    let col = |n: &str| {
+        let k = header
+            .iter()
+            .position(|h| h == n)
+            .unwrap_or_else(|| panic!("no column {n}"));
+        rows.iter().map(|r| r[k]).collect::<Vec<f64>>()
+    };
+    // The rig's four parts, like any wall body's parts; they add up to the body's force.
+    let (fx, dx) = (col("blade.fx"), col("blade.dx"));
+    let parts: Vec<Vec<f64>> = ["front", "top", "back", "bottom"]
+        .iter()
+        .map(|p| col(&format!("blade.{p}.fx")))
+        .collect();
+    for k in 0..rows.len() {
+        let sum: f64 = parts.iter().map(|p| p[k]).sum();
+        assert!(
+            (sum - fx[k]).abs() <= 1e-9 * fx[k].abs().max(1.0),
+            "row {k}"
+        );
+    }
+    assert!(
+        col("blade.dy").iter().all(|&v| v == 0.0),
+        "the arm is locked"
+    );
+    // 2500 steps of 2e-5 s at 0.2 m/s.
+    let max_dx = dx.iter().copied().fold(f64::MIN, f64::max);
+    assert!((max_dx - 0.01).abs() < 1e-9, "{max_dx}");
+
+    let o = run(&["compare", out.to_str().unwrap(), "--json"]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    // The DEM mean from series.csv: rows with dx in [max/2, max], in row order.
+    let sel: Vec<usize> = (0..dx.len())
+        .filter(|&k| dx[k] >= 0.5 * max_dx && dx[k] <= max_dx)
+        .collect();
+    let mean = sel.iter().map(|&k| fx[k]).sum::<f64>() / sel.len() as f64;
+    assert_eq!(v["dem"]["rows"], sel.len());
+    assert_eq!(v["dem"]["mean_fx"].as_f64().unwrap(), mean);
+    assert_eq!(v["params"]["width"].as_f64().unwrap(), 0.2);
+    let preds = v["predictions"].as_array().unwrap();
+    let names: Vec<&str> = preds
+        .iter()
+        .map(|p| p["method"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        names,
+        ["coulomb", "characteristics", "logspiral", "rankine"]
+    );
+    for p in &preds[..3] {
+        let m = p["method"].as_str().unwrap();
+        assert_eq!(p["valid"], true, "{m}");
+        let o = run(&[
+            "soil",
+            m,
+            "--phi",
+            "26.4",
+            "--delta",
+            "14.3",
+            "--alpha",
+            "90",
+            "--depth",
+            "0.02",
+            "--width",
+            "0.2",
+            "--density",
+            "778",
+            "--json",
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+        let s: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        for k in ["Fx", "Fy", "F", "Kp", "application_height"] {
+            assert_eq!(p[k].as_f64().unwrap(), s[k].as_f64().unwrap(), "{m} {k}");
+        }
+        assert_eq!(
+            p["dem_over_Fx"].as_f64().unwrap(),
+            mean / s["Fx"].as_f64().unwrap()
+        );
+    }
+    // Rankine needs a smooth wall: delta = 14.3 deg is outside its range, and it says so.
+    assert_eq!(preds[3]["valid"], false);
+    assert!(preds[3]["reason"].as_str().unwrap().contains("delta = 0"));
+    assert!(out.join("compare_blade.csv").metadata().unwrap().len() > 0);
+    assert!(
+        out.join("plots/compare_blade.png")
+            .metadata()
+            .unwrap()
+            .len()
+            > 0
+    );
+    let csv = std::fs::read_to_string(out.join("compare_blade.csv")).unwrap();
+    assert!(csv.starts_with("method,valid,Fx,"), "{csv}");
+    assert_eq!(csv.lines().count(), 6, "{csv}");
+
+    // The table, and the FILE.toml --run-dir form, print the same numbers.
+    let o = run(&[
+        "compare",
+        "tests/good/tiny_blade.toml",
+        "--run-dir",
+        out.to_str().unwrap(),
+    ]);
+    let t = text(&o);
+    assert_eq!(o.status.code(), Some(0), "{t}");
+    assert!(t.contains(&format!("mean Fx = {mean:.4} N")), "{t}");
+    let coulomb = preds[0]["Fx"].as_f64().unwrap();
+    assert!(t.contains(&format!("{coulomb:.4}")), "{t}");
+    assert!(t.contains("rankine          not valid here"), "{t}");
+    // A scenario file without --run-dir is refused (exit 2).
+    let o = run(&["compare", "tests/good/tiny_blade.toml"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+}
+
+/// A `[[buckets]]` bucket on its free vertical arm in a tilted rig: its eight parts are in
+/// series.csv, the arm's x follows the trolley and its y is free (it settles onto the bed).
+#[test]
+fn bucket_on_its_free_arm_runs_with_its_parts_in_the_series() {
+    let out = scratch("bucket").join("run");
+    let o = run(&[
+        "run",
+        "tests/good/tiny_bucket.toml",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let (header, rows) = series(&out);
+    for p in [
+        "bottom",
+        "tooth",
+        "top",
+        "inner curve",
+        "front",
+        "rim",
+        "back",
+        "outer curve",
+    ] {
+        for q in ["fx", "fy", "m"] {
+            let n = format!("bucket.{p}.{q}");
+            assert!(header.contains(&n), "no column {n}");
+        }
+    }
+    let k = |n: &str| header.iter().position(|h| h == n).unwrap();
+    let last = rows.last().unwrap();
+    // 2000 steps of 4e-5 s at 0.1 m/s after the fill; the weight lowered the bucket onto the bed.
+    assert!(
+        (last[k("bucket.dx")] - 0.008).abs() < 1e-9,
+        "{}",
+        last[k("bucket.dx")]
+    );
+    assert!(last[k("bucket.dy")] < -1e-3, "{}", last[k("bucket.dy")]);
+    assert!(out.join("plots/force_bucket.png").exists());
+}

@@ -109,6 +109,10 @@ pub fn largest_radius(s: &Scenario) -> f64 {
 /// The gravity vector of the scenario.
 pub fn gravity(s: &Scenario) -> Vec2 {
     let sim = &s.simulation;
+    if let Some(b) = sim.rig_tilt_deg {
+        let b = b.to_radians();
+        return sim.gravity_magnitude * Vec2::new(-b.sin(), -b.cos());
+    }
     match (sim.gravity, sim.tilt) {
         (Some(g), _) => v2(g),
         (None, Some(t)) => sim.gravity_magnitude * Vec2::new(t.sin(), -t.cos()),
@@ -345,6 +349,8 @@ pub fn build_state(s: &Scenario) -> std::result::Result<State, BuildError> {
         }
     }
 
+    add_tools(s, &mut state)?;
+
     for (i, g) in s.particles.iter().enumerate() {
         let p = root("particles").i(i);
         let seed = g.seed.unwrap_or(sim.seed.wrapping_add(i as u64));
@@ -390,4 +396,69 @@ pub fn build_state(s: &Scenario) -> std::result::Result<State, BuildError> {
         }
     }
     Ok(state)
+}
+
+/// The rig's tilt beta [rad] of the scenario's gravity: g = |g| (-sin beta, -cos beta).
+pub fn rig_tilt(s: &Scenario) -> f64 {
+    let g = gravity(s);
+    if g.norm() == 0.0 {
+        0.0
+    } else {
+        (-g.x).atan2(-g.y)
+    }
+}
+
+fn rig_err(path: KeyPath) -> impl FnOnce(rig::RigError) -> BuildError {
+    move |e| (path, e.to_string())
+}
+
+/// Adds the `[[blades]]` and `[[buckets]]` with the rig crate's builders.
+fn add_tools(s: &Scenario, state: &mut State) -> std::result::Result<(), BuildError> {
+    for (i, b) in s.blades.iter().enumerate() {
+        let p = root("blades").i(i);
+        let mat = state
+            .materials
+            .id(&b.material)
+            .map_err(at(p.k("material")))?;
+        rig::geometry::add_blade(
+            &mut state.walls,
+            &b.name,
+            mat,
+            &scenario::blade_spec(b),
+            b.tip_x,
+            b.surface_y,
+            profile(b.velocity, b.profile.as_ref(), 0.0),
+        )
+        .map_err(rig_err(p))?;
+    }
+    let beta = rig_tilt(s);
+    for (i, b) in s.buckets.iter().enumerate() {
+        let p = root("buckets").i(i);
+        let mat = state
+            .materials
+            .id(&b.material)
+            .map_err(at(p.k("material")))?;
+        let prof = profile(b.velocity, b.profile.as_ref(), 0.0);
+        let arm = if b.arm == "prescribed" {
+            rig::geometry::BucketArm::Prescribed(prof)
+        } else {
+            let weight = b.weight.unwrap_or(0.0);
+            rig::geometry::BucketArm::FreeVertical {
+                profile: prof,
+                weight,
+                mass: b.mass.unwrap_or(weight / rig::geometry::G),
+                beta,
+            }
+        };
+        rig::geometry::add_bucket(
+            &mut state.walls,
+            &b.name,
+            mat,
+            &scenario::bucket_spec(b),
+            v2(b.arc_centre),
+            arm,
+        )
+        .map_err(rig_err(p))?;
+    }
+    Ok(())
 }

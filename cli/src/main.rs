@@ -4,6 +4,7 @@
 
 mod bench;
 mod build;
+mod compare;
 mod inspect;
 mod output;
 mod plot;
@@ -40,6 +41,9 @@ enum Command {
     Resume(runner::ResumeArgs),
     /// Print what a run directory or run.h5 holds.
     Inspect(inspect::InspectArgs),
+    /// Put a finished blade run beside the soil-mechanics predictions (Coulomb,
+    /// characteristics, log-spiral, Rankine where valid): table or JSON, CSV and PNG.
+    Compare(compare::CompareArgs),
 }
 
 /// An error of a command: bad input (exit 2) or a failure while running (exit 1).
@@ -70,6 +74,7 @@ fn main() -> ExitCode {
         Command::Run(args) => runner::run(&args),
         Command::Resume(args) => runner::resume(&args),
         Command::Inspect(args) => inspect::run(&args),
+        Command::Compare(args) => compare::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -196,20 +196,34 @@ fn tools(s: &Scenario) -> Vec<String> {
     if let Some(t) = &s.output.tools {
         return t.clone();
     }
+    let staged = |name: &str| {
+        s.stages.iter().any(|st| {
+            st.motion.iter().any(|m| {
+                m.wall == name && (m.profile.is_some() || m.velocity.is_some_and(|v| v != [0.0; 3]))
+            })
+        })
+    };
+    let moves = |v: &Option<[f64; 3]>, p: &Option<Vec<[f64; 4]>>| {
+        v.is_some_and(|v| v != [0.0; 3]) || p.is_some()
+    };
     s.walls
         .iter()
-        .filter(|w| {
-            !w.free.is_empty()
-                || w.velocity.is_some_and(|v| v != [0.0; 3])
-                || w.profile.is_some()
-                || s.stages.iter().any(|st| {
-                    st.motion.iter().any(|m| {
-                        m.wall == w.name
-                            && (m.profile.is_some() || m.velocity.is_some_and(|v| v != [0.0; 3]))
-                    })
-                })
-        })
+        .filter(|w| !w.free.is_empty() || moves(&w.velocity, &w.profile) || staged(&w.name))
         .map(|w| w.name.clone())
+        .chain(
+            s.blades
+                .iter()
+                .filter(|b| moves(&b.velocity, &b.profile) || staged(&b.name))
+                .map(|b| b.name.clone()),
+        )
+        .chain(
+            s.buckets
+                .iter()
+                .filter(|b| {
+                    b.arm != "prescribed" || moves(&b.velocity, &b.profile) || staged(&b.name)
+                })
+                .map(|b| b.name.clone()),
+        )
         .collect()
 }
 
@@ -370,6 +384,40 @@ pub fn check(args: &CheckArgs) -> Result<(), CliError> {
             "fixed".into()
         };
         println!("              {}: {motion}", w.name);
+    }
+    let tool_motion = |v: &Option<[f64; 3]>, p: &Option<Vec<[f64; 4]>>| match (v, p) {
+        (_, Some(_)) => "piecewise-linear velocity".to_string(),
+        (Some(v), None) => format!("velocity {v:?}"),
+        (None, None) => "at rest".to_string(),
+    };
+    for b in &s.blades {
+        println!(
+            "              {}: blade H {} m, alpha {} deg, h {} m, tip at ({}, {}); locked arm, {}",
+            b.name,
+            b.height,
+            b.alpha_deg,
+            b.depth,
+            b.tip_x,
+            b.surface_y - b.depth,
+            tool_motion(&b.velocity, &b.profile)
+        );
+    }
+    for b in &s.buckets {
+        let arm = if b.arm == "prescribed" {
+            "prescribed arm".to_string()
+        } else {
+            format!(
+                "free vertical arm, Wb {} N, rig tilt {:.2} deg",
+                b.weight.unwrap_or(0.0),
+                build::rig_tilt(&s).to_degrees()
+            )
+        };
+        println!(
+            "              {}: bucket (Table G.1) arc centre {:?}; {arm}, {}",
+            b.name,
+            b.arc_centre,
+            tool_motion(&b.velocity, &b.profile)
+        );
     }
     let kind = match (s.simulation.time_step, s.simulation.safety_factor) {
         (Some(_), _) => "fixed".to_string(),

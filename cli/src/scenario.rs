@@ -35,6 +35,14 @@ pub struct Scenario {
     /// Wall bodies.
     #[serde(default)]
     pub walls: Vec<WallSpec>,
+    /// The rig's flat blades (built with `rig::geometry::add_blade`).
+    #[serde(default)]
+    pub blades: Vec<BladeSection>,
+    /// The rig's buckets of Table G.1 (built with `rig::geometry::add_bucket`).
+    #[serde(default)]
+    pub buckets: Vec<BucketSection>,
+    /// Soil parameters for `granular compare`.
+    pub compare: Option<CompareSpec>,
     /// Measurement regions.
     #[serde(default)]
     pub measurements: Vec<MeasurementSpec>,
@@ -73,6 +81,9 @@ pub struct Simulation {
     pub tilt: Option<f64>,
     /// Magnitude of gravity used with `tilt` [m/s^2].
     pub gravity_magnitude: f64,
+    /// The rig's tilt beta [deg] (thesis convention): gravity = g (-sin beta, -cos beta) in rig
+    /// axes; a bucket's weight Wb acts along it.
+    pub rig_tilt_deg: Option<f64>,
     /// Base random seed.
     pub seed: u64,
     /// Backend name.
@@ -107,6 +118,7 @@ impl Default for Simulation {
             gravity: None,
             tilt: None,
             gravity_magnitude: 9.81,
+            rig_tilt_deg: None,
             seed: 1,
             backend: "cpu".into(),
             threads: 1,
@@ -350,6 +362,113 @@ pub struct ElementSpec {
     /// Contacts on both sides.
     #[serde(default)]
     pub two_sided: bool,
+}
+
+/// `[[blades]]`: a flat blade of the rig (Sec. 3.3): a closed plate outline with the parts
+/// "front", "top", "back", "bottom", on a locked arm (x prescribed, y and rotation held).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BladeSection {
+    /// Unique name (among walls, blades and buckets).
+    pub name: String,
+    /// Wall material.
+    pub material: String,
+    /// Blade height H along the face [m].
+    pub height: f64,
+    /// Rake angle alpha of the face from the horizontal [deg] (90: vertical).
+    pub alpha_deg: f64,
+    /// Immersed depth h of the bottom edge below the free surface [m].
+    pub depth: f64,
+    /// Plate thickness [m].
+    #[serde(default = "default_blade_thickness")]
+    pub thickness: f64,
+    /// x of the tip (front bottom corner) [m].
+    pub tip_x: f64,
+    /// Height of the free surface of the bed [m]: the tip is at `surface_y - depth`.
+    pub surface_y: f64,
+    /// Transducer point O: distance along the face direction above the top edge [m].
+    #[serde(default = "default_standoff")]
+    pub transducer_standoff: f64,
+    /// Transducer point O: distance of the tube axis behind the front face [m].
+    #[serde(default = "default_offset")]
+    pub transducer_offset: f64,
+    /// Initial constant velocity `[vx, 0, 0]` (the trolley; default at rest).
+    pub velocity: Option<[f64; 3]>,
+    /// Initial piecewise-linear velocity `[[t, vx, 0, 0], ...]`.
+    pub profile: Option<Vec<[f64; 4]>>,
+}
+
+fn default_blade_thickness() -> f64 {
+    0.01
+}
+fn default_standoff() -> f64 {
+    0.1
+}
+fn default_offset() -> f64 {
+    0.075
+}
+
+/// `[[buckets]]`: the dragline bucket of Table G.1 (parts "bottom", "tooth", "top",
+/// "inner curve", "front", "rim", "back", "outer curve"), dragged in +x with its opening facing
+/// +x; on a free vertical arm carrying the weight Wb, or with a prescribed velocity.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BucketSection {
+    /// Unique name (among walls, blades and buckets).
+    pub name: String,
+    /// Wall material.
+    pub material: String,
+    /// Centre of the inner arc [m] (the x'y' origin of Fig. 3.10).
+    pub arc_centre: [f64; 2],
+    /// L: inside length, back plate to tooth base [m] (Table G.1: 0.22).
+    pub length: Option<f64>,
+    /// H: inside height [m] (Table G.1: 0.22).
+    pub height: Option<f64>,
+    /// B: width [m] (Table G.1: 0.2).
+    pub width: Option<f64>,
+    /// Lt: tooth length [m] (Table G.1: 0.042).
+    pub tooth_length: Option<f64>,
+    /// at: tooth angle [deg] (Table G.1: 40).
+    pub tooth_angle_deg: Option<f64>,
+    /// Ri: inner radius of the arc [m] (default 0.06).
+    pub inner_radius: Option<f64>,
+    /// Plate thickness [m] (default 0.006).
+    pub thickness: Option<f64>,
+    /// Transducer point O in the arc-centre frame [m] (default [0.05, 0.26]).
+    pub transducer_point: Option<[f64; 2]>,
+    /// "free_vertical" (x prescribed, y free under Wb) or "prescribed".
+    #[serde(default = "default_arm")]
+    pub arm: String,
+    /// Free arm: the weight Wb hung on the arm [N], acting along gravity.
+    pub weight: Option<f64>,
+    /// Free arm: the moving mass [kg] (default Wb / 9.81).
+    pub mass: Option<f64>,
+    /// Initial constant velocity `[vx, vy, 0]` (free arm: vy = 0).
+    pub velocity: Option<[f64; 3]>,
+    /// Initial piecewise-linear velocity `[[t, vx, vy, 0], ...]`.
+    pub profile: Option<Vec<[f64; 4]>>,
+}
+
+fn default_arm() -> String {
+    "free_vertical".into()
+}
+
+/// `[compare]`: what `granular compare` needs beyond the blade itself.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CompareSpec {
+    /// The blade compared (default: the only `[[blades]]` entry).
+    pub blade: Option<String>,
+    /// Internal friction angle phi of the bulk material [deg].
+    pub phi_deg: f64,
+    /// Material-blade friction angle delta [deg].
+    pub delta_deg: f64,
+    /// Bulk density [kg/m^3].
+    pub bulk_density: f64,
+    /// Blade width B [m] (default: simulation.thickness).
+    pub width: Option<f64>,
+    /// Displacement window [x0, x1] [m] of the DEM mean (default: the second half of the travel).
+    pub window: Option<[f64; 2]>,
 }
 
 /// `[[measurements]]`.
@@ -857,6 +976,20 @@ pub fn validate(s: &Scenario) -> Result<(), Invalid> {
     if let Some(t) = sim.tilt {
         finite(p.k("tilt"), t)?;
     }
+    if let Some(b) = sim.rig_tilt_deg {
+        if sim.gravity.is_some() || sim.tilt.is_some() {
+            return bad(
+                p.k("rig_tilt_deg"),
+                "give one of gravity, tilt and rig_tilt_deg",
+            );
+        }
+        if !(b.is_finite() && (-90.0..=90.0).contains(&b)) {
+            return bad(
+                p.k("rig_tilt_deg"),
+                format!("{b} is invalid: expected -90 <= rig_tilt_deg <= 90 [deg]"),
+            );
+        }
+    }
     non_negative(
         p.k("gravity_magnitude"),
         sim.gravity_magnitude,
@@ -1256,6 +1389,8 @@ pub fn validate(s: &Scenario) -> Result<(), Invalid> {
         }
     }
 
+    tools(s, &material)?;
+
     unique(
         root("measurements"),
         s.measurements.iter().map(|m| m.name.as_str()),
@@ -1367,10 +1502,31 @@ pub fn validate(s: &Scenario) -> Result<(), Invalid> {
         }
         for (k, m) in st.motion.iter().enumerate() {
             let p = p.k("motion").i(k);
+            if let Some(k) = tool_kind(s, &m.wall) {
+                match (&m.velocity, &m.profile) {
+                    (Some(_), Some(_)) => {
+                        return bad(p.k("profile"), "give velocity or profile, not both")
+                    }
+                    (None, None) => {
+                        return bad(p, "missing: velocity = [vx, vy, omega] or profile")
+                    }
+                    (Some(v), None) => {
+                        for (c, x) in v.iter().enumerate() {
+                            finite(p.k("velocity").i(c), *x)?;
+                        }
+                    }
+                    (None, Some(pr)) => profile(p.k("profile"), pr)?,
+                }
+                tool_motion(&p, k, &m.wall, m.velocity, m.profile.as_deref())?;
+                continue;
+            }
             let Some(w) = s.walls.iter().find(|w| w.name == m.wall) else {
                 return bad(
                     p.k("wall"),
-                    format!("wall \"{}\" is not defined in [[walls]]", m.wall),
+                    format!(
+                        "wall \"{}\" is not defined in [[walls]], [[blades]] or [[buckets]]",
+                        m.wall
+                    ),
                 );
             };
             if w.free.len() == 3 {
@@ -1409,10 +1565,378 @@ pub fn validate(s: &Scenario) -> Result<(), Invalid> {
     }
     if let Some(tools) = &o.tools {
         for (k, t) in tools.iter().enumerate() {
-            if !s.walls.iter().any(|w| &w.name == t) {
+            if !s.walls.iter().any(|w| &w.name == t) && tool_kind(s, t).is_none() {
                 return bad(
                     p.k("tools").i(k),
-                    format!("wall \"{t}\" is not defined in [[walls]]"),
+                    format!("wall \"{t}\" is not defined in [[walls]], [[blades]] or [[buckets]]"),
+                );
+            }
+        }
+    }
+    if let Some(c) = &s.compare {
+        let p = root("compare");
+        match &c.blade {
+            Some(b) => {
+                if !s.blades.iter().any(|x| &x.name == b) {
+                    return bad(
+                        p.k("blade"),
+                        format!("blade \"{b}\" is not defined in [[blades]]"),
+                    );
+                }
+            }
+            None => {
+                if s.blades.len() != 1 {
+                    return bad(
+                        p,
+                        format!(
+                            "missing: blade = \"NAME\" ({} [[blades]] entries: expected exactly one when blade is not given)",
+                            s.blades.len()
+                        ),
+                    );
+                }
+            }
+        }
+        if !(c.phi_deg > 0.0 && c.phi_deg < 90.0) {
+            return bad(
+                p.k("phi_deg"),
+                format!("{} is invalid: expected 0 < phi_deg < 90", c.phi_deg),
+            );
+        }
+        if !(c.delta_deg >= 0.0 && c.delta_deg <= c.phi_deg) {
+            return bad(
+                p.k("delta_deg"),
+                format!(
+                    "{} is invalid: expected 0 <= delta_deg <= phi_deg = {}",
+                    c.delta_deg, c.phi_deg
+                ),
+            );
+        }
+        positive(p.k("bulk_density"), c.bulk_density, "bulk_density [kg/m^3]")?;
+        if let Some(w) = c.width {
+            positive(p.k("width"), w, "width [m]")?;
+        }
+        if let Some(w) = c.window {
+            point(p.k("window"), w)?;
+            if w[1] <= w[0] {
+                return bad(
+                    p.k("window"),
+                    "expected [x0, x1] with x1 > x0 (displacements [m])",
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
+/// What a tool name refers to.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ToolKind {
+    /// A `[[blades]]` entry (locked arm: x only).
+    Blade,
+    /// A `[[buckets]]` entry on a free vertical arm (x only prescribed).
+    FreeBucket,
+    /// A `[[buckets]]` entry with both translations prescribed.
+    PrescribedBucket,
+}
+
+/// The kind of the blade or bucket called `name`, if there is one.
+pub fn tool_kind(s: &Scenario, name: &str) -> Option<ToolKind> {
+    if s.blades.iter().any(|b| b.name == name) {
+        return Some(ToolKind::Blade);
+    }
+    s.buckets.iter().find(|b| b.name == name).map(|b| {
+        if b.arm == "prescribed" {
+            ToolKind::PrescribedBucket
+        } else {
+            ToolKind::FreeBucket
+        }
+    })
+}
+
+/// Checks that a velocity or profile suits the tool's arm.
+fn tool_motion(
+    p: &KeyPath,
+    kind: ToolKind,
+    name: &str,
+    velocity: Option<[f64; 3]>,
+    prof: Option<&[[f64; 4]]>,
+) -> Result<(), Invalid> {
+    let (why, comps): (&str, &[usize]) = match kind {
+        ToolKind::Blade => (
+            "the blade's arm is locked: only vx may be non-zero",
+            &[1, 2],
+        ),
+        ToolKind::FreeBucket => (
+            "the bucket's arm is free vertically: only vx (the trolley) may be non-zero",
+            &[1, 2],
+        ),
+        ToolKind::PrescribedBucket => ("the bucket does not rotate: omega must be 0", &[2]),
+    };
+    if let Some(v) = velocity {
+        for &c in comps {
+            if v[c] != 0.0 {
+                return bad(
+                    p.k("velocity").i(c),
+                    format!("{} is invalid for \"{name}\": {why}", v[c]),
+                );
+            }
+        }
+    }
+    if let Some(pr) = prof {
+        for (k, q) in pr.iter().enumerate() {
+            for &c in comps {
+                if q[c + 1] != 0.0 {
+                    return bad(
+                        p.k("profile").i(k).i(c + 1),
+                        format!("{} is invalid for \"{name}\": {why}", q[c + 1]),
+                    );
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The rig's blade parameters of a `[[blades]]` entry.
+pub fn blade_spec(b: &BladeSection) -> rig::geometry::BladeSpec {
+    rig::geometry::BladeSpec {
+        height: b.height,
+        rake_deg: b.alpha_deg,
+        depth: b.depth,
+        thickness: b.thickness,
+        transducer_standoff: b.transducer_standoff,
+        transducer_offset: b.transducer_offset,
+    }
+}
+
+/// The rig's bucket parameters of a `[[buckets]]` entry (Table G.1 where a key is absent).
+pub fn bucket_spec(b: &BucketSection) -> rig::geometry::BucketSpec {
+    let d = rig::geometry::BucketSpec::default();
+    rig::geometry::BucketSpec {
+        length: b.length.unwrap_or(d.length),
+        height: b.height.unwrap_or(d.height),
+        width: b.width.unwrap_or(d.width),
+        tooth_length: b.tooth_length.unwrap_or(d.tooth_length),
+        tooth_angle_deg: b.tooth_angle_deg.unwrap_or(d.tooth_angle_deg),
+        inner_radius: b.inner_radius.unwrap_or(d.inner_radius),
+        thickness: b.thickness.unwrap_or(d.thickness),
+        transducer_point: b
+            .transducer_point
+            .map(|q| granular_core::math::Vec2::new(q[0], q[1]))
+            .unwrap_or(d.transducer_point),
+    }
+}
+
+/// Bounding box `[[x0, y0], [x1, y1]]` of a blade's outline at its creation pose.
+pub fn blade_bounds(b: &BladeSection) -> [[f64; 2]; 2] {
+    let g = blade_spec(b).geometry(b.tip_x, b.surface_y);
+    let mut lo = [f64::INFINITY; 2];
+    let mut hi = [f64::NEG_INFINITY; 2];
+    for c in g.corners {
+        lo = [lo[0].min(c.x), lo[1].min(c.y)];
+        hi = [hi[0].max(c.x), hi[1].max(c.y)];
+    }
+    [lo, hi]
+}
+
+/// Bounding box of a bucket's outline at its creation pose.
+pub fn bucket_bounds(b: &BucketSection) -> [[f64; 2]; 2] {
+    let spec = bucket_spec(b);
+    let g = spec.geometry(granular_core::math::Vec2::new(
+        b.arc_centre[0],
+        b.arc_centre[1],
+    ));
+    let (ri, t) = (spec.inner_radius, spec.thickness);
+    let tip = g.world(g.tooth_tip());
+    let lo = g.world(granular_core::math::Vec2::new(-ri - t, -ri - t));
+    let top = g.world(granular_core::math::Vec2::new(0.0, spec.height - ri));
+    [[lo.x, lo.y.min(tip.y)], [tip.x, top.y]]
+}
+
+fn tools<'a>(
+    s: &Scenario,
+    material: &dyn Fn(KeyPath, &str) -> Result<&'a MaterialSpec, Invalid>,
+) -> Result<(), Invalid> {
+    let rigid = |path: KeyPath, name: &str| -> Result<(), Invalid> {
+        let m = material(path.clone(), name)?;
+        if m.rigid {
+            Ok(())
+        } else {
+            bad(
+                path,
+                format!(
+                    "\"{}\" is a particle material: expected a rigid wall material (rigid = true)",
+                    m.name
+                ),
+            )
+        }
+    };
+    let mut names: Vec<String> = s.walls.iter().map(|w| w.name.clone()).collect();
+    let check_name = |path: KeyPath, n: &str, names: &mut Vec<String>| {
+        if n.is_empty() {
+            return bad(path, "expected a non-empty name");
+        }
+        ident(path.clone(), n)?;
+        if names.iter().any(|x| x == n) {
+            return bad(
+                path,
+                format!(
+                    "\"{n}\" is used twice: expected unique names among walls, blades and buckets"
+                ),
+            );
+        }
+        names.push(n.to_string());
+        Ok(())
+    };
+    let motion = |p: &KeyPath, v: &Option<[f64; 3]>, pr: &Option<Vec<[f64; 4]>>| {
+        if v.is_some() && pr.is_some() {
+            return bad(p.k("profile"), "give velocity or profile, not both");
+        }
+        if let Some(v) = v {
+            for (c, x) in v.iter().enumerate() {
+                finite(p.k("velocity").i(c), *x)?;
+            }
+        }
+        if let Some(pr) = pr {
+            profile(p.k("profile"), pr)?;
+        }
+        Ok(())
+    };
+    for (i, b) in s.blades.iter().enumerate() {
+        let p = root("blades").i(i);
+        let n = b.name.as_str();
+        check_name(p.k("name"), n, &mut names)?;
+        rigid(p.k("material"), &b.material)?;
+        positive(p.k("height"), b.height, "blade height H [m]")?;
+        if !(b.alpha_deg > 0.0 && b.alpha_deg < 180.0) {
+            return bad(
+                p.k("alpha_deg"),
+                format!(
+                    "{} is invalid: expected 0 < alpha_deg < 180 (90: vertical)",
+                    b.alpha_deg
+                ),
+            );
+        }
+        positive(p.k("depth"), b.depth, "immersed depth h [m]")?;
+        if b.depth > b.height * b.alpha_deg.to_radians().sin() {
+            return bad(
+                p.k("depth"),
+                format!(
+                    "{} is invalid: expected depth <= H sin(alpha) = {:.6} (the blade's top above the surface)",
+                    b.depth,
+                    b.height * b.alpha_deg.to_radians().sin()
+                ),
+            );
+        }
+        positive(p.k("thickness"), b.thickness, "plate thickness [m]")?;
+        finite(p.k("tip_x"), b.tip_x)?;
+        finite(p.k("surface_y"), b.surface_y)?;
+        finite(p.k("transducer_standoff"), b.transducer_standoff)?;
+        finite(p.k("transducer_offset"), b.transducer_offset)?;
+        motion(&p, &b.velocity, &b.profile)?;
+        tool_motion(&p, ToolKind::Blade, n, b.velocity, b.profile.as_deref())?;
+    }
+    for (i, b) in s.buckets.iter().enumerate() {
+        let p = root("buckets").i(i);
+        let n = b.name.as_str();
+        check_name(p.k("name"), n, &mut names)?;
+        rigid(p.k("material"), &b.material)?;
+        point(p.k("arc_centre"), b.arc_centre)?;
+        for (k, v) in [
+            ("length", b.length),
+            ("height", b.height),
+            ("width", b.width),
+            ("tooth_length", b.tooth_length),
+            ("inner_radius", b.inner_radius),
+            ("thickness", b.thickness),
+        ] {
+            if let Some(v) = v {
+                positive(p.k(k), v, &format!("{k} [m]"))?;
+            }
+        }
+        if let Some(o) = b.transducer_point {
+            point(p.k("transducer_point"), o)?;
+        }
+        let spec = bucket_spec(b);
+        if !(spec.tooth_angle_deg > 0.0 && spec.tooth_angle_deg < 90.0) {
+            return bad(
+                p.k("tooth_angle_deg"),
+                format!(
+                    "{} is invalid: expected 0 < tooth_angle_deg < 90",
+                    spec.tooth_angle_deg
+                ),
+            );
+        }
+        if spec.inner_radius >= spec.length.min(spec.height) {
+            return bad(
+                p.k("inner_radius"),
+                format!(
+                    "{} is invalid: expected inner_radius < min(length, height) = {}",
+                    spec.inner_radius,
+                    spec.length.min(spec.height)
+                ),
+            );
+        }
+        if spec.tooth_length * spec.tooth_angle_deg.to_radians().sin() <= spec.thickness {
+            return bad(
+                p.k("tooth_length"),
+                format!(
+                    "{} is invalid: expected a tooth reaching below the bottom plate (tooth_length sin(tooth_angle) > thickness = {})",
+                    spec.tooth_length, spec.thickness
+                ),
+            );
+        }
+        one_of(p.k("arm"), &b.arm, &["free_vertical", "prescribed"])?;
+        let kind = if b.arm == "prescribed" {
+            forbid(
+                p.k("weight"),
+                &b.weight,
+                "weight is for arm = \"free_vertical\"",
+            )?;
+            forbid(p.k("mass"), &b.mass, "mass is for arm = \"free_vertical\"")?;
+            ToolKind::PrescribedBucket
+        } else {
+            let w = need(
+                p.clone(),
+                b.weight,
+                "weight [N] (Wb on the free vertical arm, e.g. 138.3)",
+            )?;
+            non_negative(p.k("weight"), w, "weight [N]")?;
+            match b.mass {
+                Some(m) => positive(p.k("mass"), m, "mass [kg]")?,
+                None => positive(
+                    p.k("weight"),
+                    w,
+                    "weight [N] when mass is not given (mass = Wb / 9.81)",
+                )?,
+            }
+            ToolKind::FreeBucket
+        };
+        motion(&p, &b.velocity, &b.profile)?;
+        tool_motion(&p, kind, n, b.velocity, b.profile.as_deref())?;
+    }
+    // Rained or lattice grains are placed without regard to walls: none may start in a tool.
+    let boxes: Vec<(&str, [[f64; 2]; 2])> = s
+        .blades
+        .iter()
+        .map(|b| (b.name.as_str(), blade_bounds(b)))
+        .chain(
+            s.buckets
+                .iter()
+                .map(|b| (b.name.as_str(), bucket_bounds(b))),
+        )
+        .collect();
+    for (i, g) in s.particles.iter().enumerate() {
+        let r = g.region;
+        for (name, bb) in &boxes {
+            if r[0][0] < bb[1][0] && r[1][0] > bb[0][0] && r[0][1] < bb[1][1] && r[1][1] > bb[0][1]
+            {
+                return bad(
+                    root("particles").i(i).k("region"),
+                    format!(
+                        "overlaps \"{name}\" (its outline spans [[{:.4}, {:.4}], [{:.4}, {:.4}]]): grains are placed without regard to walls, so none may start inside a tool; fill around it",
+                        bb[0][0], bb[0][1], bb[1][0], bb[1][1]
+                    ),
                 );
             }
         }

@@ -1,0 +1,353 @@
+//! `granular compare RUN_DIR` (or `granular compare FILE.toml --run-dir DIR`): a finished blade
+//! run beside the classical predictions of `soil-mech` (Coulomb, characteristics, log-spiral,
+//! Rankine where valid) for the same phi, delta, alpha, h, B and bulk density.
+//!
+//! The DEM draft is the blade body's `fx` column of series.csv (the force of the blade on the
+//! material), averaged over the rows whose displacement `dx` lies in the window (`[compare]
+//! window`, default the second half of the travel: max dx / 2 to max dx). Prints a table (or
+//! `--json`), writes `compare_BLADE.csv` and `plots/compare_BLADE.png` (draft vs displacement with
+//! the predictions as horizontal lines) into the run directory (or `--out`).
+
+use crate::output;
+use crate::plot::{line_plot, palette, Series};
+use crate::runner::load_scenario;
+use crate::CliError;
+use granular_cli::scenario::{BladeSection, Scenario};
+use soil_mech::{Method, SoilParams};
+use std::path::{Path, PathBuf};
+
+/// Arguments of `granular compare`.
+#[derive(clap::Args)]
+pub struct CompareArgs {
+    /// A run directory (its scenario.toml is used), or a scenario file with --run-dir.
+    target: PathBuf,
+    /// The run directory when TARGET is a scenario file.
+    #[arg(long)]
+    run_dir: Option<PathBuf>,
+    /// Internal friction angle phi [deg] (default: [compare] phi_deg).
+    #[arg(long)]
+    phi: Option<f64>,
+    /// Material-blade friction angle delta [deg] (default: [compare] delta_deg).
+    #[arg(long)]
+    delta: Option<f64>,
+    /// Bulk density [kg/m^3] (default: [compare] bulk_density).
+    #[arg(long)]
+    density: Option<f64>,
+    /// Where the CSV and the PNG go (default: the run directory; the PNG under plots/).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Print JSON instead of the table.
+    #[arg(long)]
+    json: bool,
+}
+
+/// The methods compared, in the order printed.
+pub const METHODS: [Method; 4] = [
+    Method::Coulomb,
+    Method::Characteristics,
+    Method::LogSpiral,
+    Method::Rankine,
+];
+
+fn input(m: impl Into<String>) -> CliError {
+    CliError::Input(m.into())
+}
+
+/// Reads the columns `names` of a series.csv.
+fn read_columns(path: &Path, names: &[String]) -> Result<Vec<Vec<f64>>, CliError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| input(format!("{}: cannot read the series: {e}", path.display())))?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let idx: Vec<usize> = names
+        .iter()
+        .map(|n| {
+            header.iter().position(|h| h == n).ok_or_else(|| {
+                input(format!(
+                    "{}: no column {n} (is this a run of the scenario?)",
+                    path.display()
+                ))
+            })
+        })
+        .collect::<Result<_, _>>()?;
+    let mut out = vec![Vec::new(); names.len()];
+    for (k, line) in lines.enumerate() {
+        let cells: Vec<&str> = line.split(',').collect();
+        for (c, &i) in idx.iter().enumerate() {
+            let v: f64 = cells.get(i).and_then(|s| s.parse().ok()).ok_or_else(|| {
+                input(format!(
+                    "{}: row {}: column {} is not a number",
+                    path.display(),
+                    k + 2,
+                    names[c]
+                ))
+            })?;
+            out[c].push(v);
+        }
+    }
+    Ok(out)
+}
+
+/// The DEM's mean draft over a displacement window.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct DemMean {
+    /// Window [x0, x1] of the blade displacement dx [m].
+    pub window: [f64; 2],
+    /// Rows in the window.
+    pub rows: usize,
+    /// Mean Fx [N] (arithmetic mean of the rows, in row order).
+    pub mean_fx: f64,
+    /// Mean Fy [N].
+    pub mean_fy: f64,
+    /// Standard deviation of Fx over the rows [N].
+    pub std_fx: f64,
+    /// Largest displacement of the run [m].
+    pub max_dx: f64,
+}
+
+/// Mean of `fx`, `fy` over the rows with `x0 <= dx <= x1` (window default: the second half of the
+/// travel).
+pub fn dem_mean(
+    dx: &[f64],
+    fx: &[f64],
+    fy: &[f64],
+    window: Option<[f64; 2]>,
+) -> Result<DemMean, String> {
+    let max_dx = dx.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if max_dx.is_nan() || max_dx <= 0.0 {
+        return Err("the blade has not moved forward (max dx <= 0): is the run finished?".into());
+    }
+    let w = window.unwrap_or([0.5 * max_dx, max_dx]);
+    let sel: Vec<usize> = (0..dx.len())
+        .filter(|&k| dx[k] >= w[0] && dx[k] <= w[1])
+        .collect();
+    if sel.is_empty() {
+        return Err(format!(
+            "no rows with the displacement in [{}, {}] m (largest dx = {max_dx} m)",
+            w[0], w[1]
+        ));
+    }
+    let n = sel.len() as f64;
+    let mean_fx = sel.iter().map(|&k| fx[k]).sum::<f64>() / n;
+    let mean_fy = sel.iter().map(|&k| fy[k]).sum::<f64>() / n;
+    let var = sel.iter().map(|&k| (fx[k] - mean_fx).powi(2)).sum::<f64>() / n;
+    Ok(DemMean {
+        window: w,
+        rows: sel.len(),
+        mean_fx,
+        mean_fy,
+        std_fx: var.sqrt(),
+        max_dx,
+    })
+}
+
+/// The soil parameters of the comparison.
+pub fn soil_params(
+    s: &Scenario,
+    b: &BladeSection,
+    phi: f64,
+    delta: f64,
+    density: f64,
+) -> SoilParams {
+    let g = crate::build::gravity(s).norm();
+    SoilParams {
+        phi_deg: phi,
+        delta_deg: delta,
+        alpha_deg: b.alpha_deg,
+        depth: b.depth,
+        width: s
+            .compare
+            .as_ref()
+            .and_then(|c| c.width)
+            .unwrap_or(s.simulation.thickness),
+        density,
+        gravity: g,
+        ..SoilParams::granular(phi, delta, b.alpha_deg, b.depth)
+    }
+}
+
+/// `granular compare`.
+pub fn run(args: &CompareArgs) -> Result<(), CliError> {
+    let (scenario_file, dir) = match &args.run_dir {
+        Some(d) => (args.target.clone(), d.clone()),
+        None => {
+            if args.target.is_file() {
+                return Err(input(format!(
+                    "{}: a scenario file needs --run-dir DIR (the run to compare)",
+                    args.target.display()
+                )));
+            }
+            (args.target.join("scenario.toml"), args.target.clone())
+        }
+    };
+    let (s, _) = load_scenario(&scenario_file)?;
+    let file = scenario_file.display().to_string();
+    let c = s.compare.as_ref();
+    let name = match c.and_then(|c| c.blade.clone()) {
+        Some(n) => n,
+        None => match s.blades.as_slice() {
+            [b] => b.name.clone(),
+            [] => {
+                return Err(input(format!(
+                    "{file}: no [[blades]] entry: compare puts a blade run beside the soil-mechanics predictions"
+                )))
+            }
+            _ => {
+                return Err(input(format!(
+                    "{file}: {} [[blades]] entries: name the blade in [compare] blade",
+                    s.blades.len()
+                )))
+            }
+        },
+    };
+    let blade = s.blades.iter().find(|b| b.name == name).expect("validated");
+    let need = |v: Option<f64>, key: &str, flag: &str| {
+        v.ok_or_else(|| {
+            input(format!(
+                "{file}: missing [compare] {key} (or --{flag}): the soil parameters to compare with"
+            ))
+        })
+    };
+    let phi = need(args.phi.or(c.map(|c| c.phi_deg)), "phi_deg", "phi")?;
+    let delta = need(args.delta.or(c.map(|c| c.delta_deg)), "delta_deg", "delta")?;
+    let density = need(
+        args.density.or(c.map(|c| c.bulk_density)),
+        "bulk_density",
+        "density",
+    )?;
+    let cols = read_columns(
+        &dir.join("series.csv"),
+        &[
+            format!("{name}.dx"),
+            format!("{name}.fx"),
+            format!("{name}.fy"),
+        ],
+    )?;
+    let dem = dem_mean(&cols[0], &cols[1], &cols[2], c.and_then(|c| c.window))
+        .map_err(|e| input(format!("{}: {e}", dir.join("series.csv").display())))?;
+    let p = soil_params(&s, blade, phi, delta, density);
+    let preds: Vec<(Method, Result<soil_mech::BladeForce, String>)> = METHODS
+        .iter()
+        .map(|m| (*m, m.force(&p).map_err(|e| e.to_string())))
+        .collect();
+
+    // CSV of the table.
+    let mut csv = String::from("method,valid,Fx,Fy,F,Kp,application_height,dem_over_Fx,reason\n");
+    csv += &format!(
+        "dem,true,{:e},{:e},,,,1,\"mean of {} rows, dx in [{:e}, {:e}] m\"\n",
+        dem.mean_fx, dem.mean_fy, dem.rows, dem.window[0], dem.window[1]
+    );
+    for (m, r) in &preds {
+        match r {
+            Ok(f) => {
+                csv += &format!(
+                    "{},true,{:e},{:e},{:e},{:e},{:e},{:e},\n",
+                    m.name(),
+                    f.fx,
+                    f.fy,
+                    f.f,
+                    f.kp,
+                    f.application_height,
+                    dem.mean_fx / f.fx
+                )
+            }
+            Err(e) => csv += &format!("{},false,,,,,,,\"{}\"\n", m.name(), e.replace('"', "'")),
+        }
+    }
+    let out = args.out.clone().unwrap_or_else(|| dir.clone());
+    let plots = if args.out.is_some() {
+        out.clone()
+    } else {
+        dir.join("plots")
+    };
+    for d in [&out, &plots] {
+        std::fs::create_dir_all(d).map_err(|e| CliError::Run(format!("{}: {e}", d.display())))?;
+    }
+    let csv_path = out.join(format!("compare_{name}.csv"));
+    output::write_file(&csv_path, csv.as_bytes()).map_err(CliError::Run)?;
+    // The plot: the DEM draft against displacement and the predictions as horizontal lines.
+    let x_max = dem.max_dx;
+    let mut series = vec![Series {
+        label: "DEM Fx".into(),
+        points: cols[0]
+            .iter()
+            .zip(&cols[1])
+            .filter(|(x, _)| **x > 0.0)
+            .map(|(x, f)| (*x, *f))
+            .collect(),
+        color: (0, 0, 0),
+    }];
+    series.push(Series {
+        label: format!("DEM mean {:.3} N", dem.mean_fx),
+        points: vec![(dem.window[0], dem.mean_fx), (dem.window[1], dem.mean_fx)],
+        color: (120, 120, 120),
+    });
+    for (k, (m, r)) in preds.iter().enumerate() {
+        if let Ok(f) = r {
+            series.push(Series {
+                label: format!("{} {:.3} N", m.name(), f.fx),
+                points: vec![(0.0, f.fx), (x_max, f.fx)],
+                color: palette(k + 1),
+            });
+        }
+    }
+    let png = plots.join(format!("compare_{name}.png"));
+    let title = format!(
+        "{name}: alpha {} deg, h {} m, phi {phi}, delta {delta}, rho {density}",
+        blade.alpha_deg, blade.depth
+    );
+    line_plot(&png, &title, "displacement dx [m]", "draft Fx [N]", &series)
+        .map_err(|e| CliError::Run(e.to_string()))?;
+
+    if args.json {
+        let v = serde_json::json!({
+            "blade": name,
+            "run_dir": dir.display().to_string(),
+            "params": {
+                "phi_deg": p.phi_deg, "delta_deg": p.delta_deg, "alpha_deg": p.alpha_deg,
+                "depth": p.depth, "width": p.width, "density": p.density, "gravity": p.gravity,
+            },
+            "dem": dem,
+            "predictions": preds.iter().map(|(m, r)| match r {
+                Ok(f) => serde_json::json!({
+                    "method": m.name(), "valid": true, "Fx": f.fx, "Fy": f.fy, "F": f.f,
+                    "Kp": f.kp, "application_height": f.application_height,
+                    "dem_over_Fx": dem.mean_fx / f.fx,
+                }),
+                Err(e) => serde_json::json!({"method": m.name(), "valid": false, "reason": e}),
+            }).collect::<Vec<_>>(),
+            "csv": csv_path.display().to_string(),
+            "png": png.display().to_string(),
+        });
+        println!("{}", serde_json::to_string_pretty(&v).unwrap());
+    } else {
+        println!(
+            "{name}: alpha = {} deg, h = {} m, B = {} m; phi = {phi} deg, delta = {delta} deg, bulk density = {density} kg/m^3",
+            p.alpha_deg, p.depth, p.width
+        );
+        println!(
+            "DEM: mean Fx = {:.4} N (std {:.4} N), Fy = {:.4} N over {} rows, dx in [{:.4}, {:.4}] m",
+            dem.mean_fx, dem.std_fx, dem.mean_fy, dem.rows, dem.window[0], dem.window[1]
+        );
+        println!(
+            "{:<16} {:>12} {:>12} {:>10} {:>10} {:>10}",
+            "method", "Fx [N]", "Fy [N]", "Kp", "a [m]", "DEM/Fx"
+        );
+        for (m, r) in &preds {
+            match r {
+                Ok(f) => println!(
+                    "{:<16} {:>12.4} {:>12.4} {:>10.4} {:>10.4} {:>10.3}",
+                    m.name(),
+                    f.fx,
+                    f.fy,
+                    f.kp,
+                    f.application_height,
+                    dem.mean_fx / f.fx
+                ),
+                Err(e) => println!("{:<16} not valid here: {e}", m.name()),
+            }
+        }
+        println!("wrote {} and {}", csv_path.display(), png.display());
+    }
+    Ok(())
+}
