@@ -7,8 +7,8 @@ use crate::body::{BodySet, PebbleSet};
 use crate::contact::store::{PairSlot, WallSlot};
 use crate::contact::DeferredWork;
 use crate::contact::{
-    contact_response, ContactGeometry, ContactHistory, ContactKinematics, ContactStore,
-    MaterialTable,
+    contact_response, ContactGeometry, ContactHistory, ContactKinematics, ContactStore, LawKind,
+    MaterialTable, PairParams,
 };
 use crate::math::{cross, omega_cross, perp, Real, Vec2};
 use crate::narrow_phase::wall_hit;
@@ -18,13 +18,9 @@ use rayon::prelude::*;
 /// Pebbles per parallel work item.
 pub const CHUNK: usize = 256;
 
-/// What one pebble's own contacts produced this step.
+/// The energy terms of one pebble's own contacts this step (energy tracking only).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct PebbleAccum {
-    /// Sum of the forces of the pebble's own row (pairs with larger partners, and walls) [N].
-    pub force: Vec2,
-    /// Sum of their moments about the pebble centre [N m].
-    pub torque: Real,
     /// Normal strain energy of the row's contacts [J].
     pub strain_normal: Real,
     /// Shear and rolling strain energy [J].
@@ -50,9 +46,36 @@ fn split_rows<'a, T>(mut slice: &'a mut [T], start: &[u32], n: usize) -> Vec<&'a
     out
 }
 
-/// Computes every contact and each pebble's own-row sums into `accum`.
+/// Sizes the energy scratch for a step: `accum` one per pebble and the pairs' deferred work one
+/// per slot with `track_energy`; else both empty (without energy tracking the work still pending
+/// from the last step is not booked, and settling it would change no force: it is dropped).
+fn prepare_energy(
+    store: &mut ContactStore,
+    accum: &mut Vec<PebbleAccum>,
+    n: usize,
+    track_energy: bool,
+) {
+    accum.clear();
+    let pairs = &mut store.pairs;
+    if track_energy {
+        accum.resize(n, PebbleAccum::default());
+        if pairs.deferred.len() != pairs.slots.len() {
+            pairs.deferred.clear();
+            pairs
+                .deferred
+                .resize(pairs.slots.len(), DeferredWork::default());
+        }
+    } else {
+        pairs.deferred.clear();
+    }
+}
+
+/// Computes every contact. Each pebble's own-row sums (the forces of its pairs with larger
+/// partners and of its walls, in slot order, and their moments about the pebble centre) are
+/// written into `pebbles.force` / `pebbles.torque`, where the body stage adds the lower-triangle
+/// slots; with `track_energy`, the energy terms go into `accum` (else it is left empty).
 pub fn compute_forces(
-    pebbles: &PebbleSet,
+    pebbles: &mut PebbleSet,
     bodies: &BodySet,
     materials: &MaterialTable,
     walls: &WallSet,
@@ -63,77 +86,221 @@ pub fn compute_forces(
     accum: &mut Vec<PebbleAccum>,
 ) {
     let n = pebbles.len();
-    accum.clear();
-    accum.resize(n, PebbleAccum::default());
-    let pair_start = &store.pairs.start;
+    prepare_energy(store, accum, n, track_energy);
+    let pairs = &mut store.pairs;
+    let pair_start = &pairs.start;
     let wall_start = &store.walls.start;
-    let pair_chunks = split_rows(&mut store.pairs.slots, pair_start, n);
+    let view = PebbleView {
+        pos: &pebbles.pos,
+        vel: &pebbles.vel,
+        omega: &pebbles.omega,
+        radius: &pebbles.radius,
+        material: &pebbles.material,
+        body: &pebbles.body,
+    };
+    let ctx = Ctx {
+        p: view,
+        mass: &bodies.mass,
+        materials,
+        walls,
+        dt,
+        dt_previous,
+    };
+    let pair_chunks = split_rows(&mut pairs.slots, pair_start, n);
     let wall_chunks = split_rows(&mut store.walls.slots, wall_start, n);
-    accum
+    let work = pebbles
+        .force
         .par_chunks_mut(CHUNK)
+        .zip(pebbles.torque.par_chunks_mut(CHUNK))
         .zip(pair_chunks.into_par_iter())
         .zip(wall_chunks.into_par_iter())
-        .enumerate()
-        .for_each(|(c, ((acc, pair_slots), wall_slots))| {
-            let first = c * CHUNK;
-            let pair_base = pair_start[first] as usize;
-            let wall_base = wall_start[first] as usize;
-            for (k, a) in acc.iter_mut().enumerate() {
-                let i = first + k;
-                let rows =
-                    pair_start[i] as usize - pair_base..pair_start[i + 1] as usize - pair_base;
-                for slot in &mut pair_slots[rows] {
-                    pair_contact(
-                        pebbles,
-                        bodies,
-                        materials,
-                        dt,
-                        dt_previous,
-                        track_energy,
-                        i,
-                        slot,
-                        a,
+        .enumerate();
+    let single_law = |law| materials.pairs.iter().all(|p| p.law == law);
+    let l = if single_law(LawKind::Linear) {
+        LINEAR
+    } else if single_law(LawKind::HertzMindlin) {
+        HERTZ
+    } else {
+        ANY
+    };
+    macro_rules! run {
+        ($l:expr) => {
+            if track_energy {
+                let deferred_chunks = split_rows(&mut pairs.deferred, pair_start, n);
+                work.zip(accum.par_chunks_mut(CHUNK))
+                    .zip(deferred_chunks.into_par_iter())
+                    .for_each(|(((c, (((force, torque), ps), ws)), acc), ds)| {
+                        chunk_forces::<true, { $l }>(
+                            &ctx, pair_start, wall_start, c, force, torque, ps, ws, ds, acc,
+                        );
+                    });
+            } else {
+                work.for_each(|(c, (((force, torque), ps), ws))| {
+                    chunk_forces::<false, { $l }>(
+                        &ctx,
+                        pair_start,
+                        wall_start,
+                        c,
+                        force,
+                        torque,
+                        ps,
+                        ws,
+                        &mut [],
+                        &mut [],
                     );
-                }
-                let rows =
-                    wall_start[i] as usize - wall_base..wall_start[i + 1] as usize - wall_base;
-                for slot in &mut wall_slots[rows] {
-                    wall_contact(
-                        pebbles,
-                        bodies,
-                        materials,
-                        walls,
-                        dt,
-                        dt_previous,
-                        track_energy,
-                        i,
-                        slot,
-                        a,
-                    );
-                }
+                });
             }
-        });
+        };
+    }
+    // One kernel per law where the whole pair table uses one law (the usual case): the compiler
+    // then drops the other laws' code from the loop.
+    match l {
+        LINEAR => run!(LINEAR),
+        HERTZ => run!(HERTZ),
+        _ => run!(ANY),
+    }
+}
+
+/// Kernel variants: every pair of the table has the linear law, the Hertz-Mindlin law, or any.
+const LINEAR: u8 = 0;
+const HERTZ: u8 = 1;
+const ANY: u8 = 2;
+
+/// The law of a pair in kernel variant `L` (a constant unless `L` is [`ANY`]).
+#[inline(always)]
+fn law<const L: u8>(p: &PairParams) -> LawKind {
+    match L {
+        LINEAR => LawKind::Linear,
+        HERTZ => LawKind::HertzMindlin,
+        _ => p.law,
+    }
+}
+
+/// The pebble data the force kernels read.
+#[derive(Clone, Copy)]
+struct PebbleView<'a> {
+    pos: &'a [Vec2],
+    vel: &'a [Vec2],
+    omega: &'a [Real],
+    radius: &'a [Real],
+    material: &'a [u32],
+    body: &'a [u32],
+}
+
+/// Everything the force kernels share.
+struct Ctx<'a> {
+    p: PebbleView<'a>,
+    mass: &'a [Real],
+    materials: &'a MaterialTable,
+    walls: &'a WallSet,
+    dt: Real,
+    dt_previous: Real,
+}
+
+/// Pebble i's data, read once for all the slots of its row.
+#[derive(Clone, Copy)]
+struct Own {
+    pos: Vec2,
+    vel: Vec2,
+    omega: Real,
+    radius: Real,
+    material: u32,
+    mass: Real,
+}
+
+/// One chunk of pebbles: their own rows of pair slots, then of wall slots.
+#[inline(always)]
+fn chunk_forces<const E: bool, const L: u8>(
+    ctx: &Ctx,
+    pair_start: &[u32],
+    wall_start: &[u32],
+    c: usize,
+    force: &mut [Vec2],
+    torque: &mut [Real],
+    pair_slots: &mut [PairSlot],
+    wall_slots: &mut [WallSlot],
+    deferred: &mut [DeferredWork],
+    acc: &mut [PebbleAccum],
+) {
+    let first = c * CHUNK;
+    let pair_base = pair_start[first] as usize;
+    let wall_base = wall_start[first] as usize;
+    let mut unused = PebbleAccum::default();
+    for k in 0..force.len() {
+        let i = first + k;
+        let a = if E { &mut acc[k] } else { &mut unused };
+        let rows = pair_start[i] as usize - pair_base..pair_start[i + 1] as usize - pair_base;
+        let walls = wall_start[i] as usize - wall_base..wall_start[i + 1] as usize - wall_base;
+        let ds = if E {
+            &mut deferred[rows.clone()]
+        } else {
+            &mut []
+        };
+        let (f, t) =
+            row_forces::<E, L>(ctx, i, &mut pair_slots[rows], ds, &mut wall_slots[walls], a);
+        force[k] = f;
+        torque[k] = t;
+    }
+}
+
+/// Pebble i's own row: its pair slots (partners ascending), then its wall slots. Returns the
+/// sums of their forces on i and of their moments about its centre, in slot order; with `E`,
+/// adds the energy terms to `a` (`deferred` is the row's deferred work, else empty).
+#[inline(always)]
+fn row_forces<const E: bool, const L: u8>(
+    ctx: &Ctx,
+    i: usize,
+    pair_slots: &mut [PairSlot],
+    deferred: &mut [DeferredWork],
+    wall_slots: &mut [WallSlot],
+    a: &mut PebbleAccum,
+) -> (Vec2, Real) {
+    let p = &ctx.p;
+    let own = Own {
+        pos: p.pos[i],
+        vel: p.vel[i],
+        omega: p.omega[i],
+        radius: p.radius[i],
+        material: p.material[i],
+        mass: ctx.mass[p.body[i] as usize],
+    };
+    let mut f = Vec2::zeros();
+    let mut t: Real = 0.0;
+    if E {
+        for (slot, d) in pair_slots.iter_mut().zip(deferred) {
+            pair_contact::<true, L>(ctx, &own, slot, d, &mut f, &mut t, a);
+        }
+    } else {
+        let mut none = DeferredWork::default();
+        for slot in pair_slots {
+            pair_contact::<false, L>(ctx, &own, slot, &mut none, &mut f, &mut t, a);
+        }
+    }
+    for slot in wall_slots {
+        wall_contact::<E, L>(ctx, &own, slot, &mut f, &mut t, a);
+    }
+    (f, t)
 }
 
 #[inline(always)]
-fn pair_contact(
-    pebbles: &PebbleSet,
-    bodies: &BodySet,
-    materials: &MaterialTable,
-    dt: Real,
-    dt_previous: Real,
-    track_energy: bool,
-    i: usize,
+fn pair_contact<const E: bool, const L: u8>(
+    ctx: &Ctx,
+    own: &Own,
     slot: &mut PairSlot,
+    deferred: &mut DeferredWork,
+    f_sum: &mut Vec2,
+    t_sum: &mut Real,
     a: &mut PebbleAccum,
 ) {
+    let p = &ctx.p;
     let j = slot.other as usize;
-    let (ri, rj) = (pebbles.radius[i], pebbles.radius[j]);
-    let d = pebbles.pos[i] - pebbles.pos[j];
+    let (ri, rj) = (own.radius, p.radius[j]);
+    let d = own.pos - p.pos[j];
     let dist2 = d.norm_squared();
     let rsum = ri + rj;
     let touching = dist2 < rsum * rsum;
-    if !touching && !slot.deferred.active {
+    let pending = E && deferred.active;
+    if !touching && !pending {
         // Write only what changes: most candidate pairs stay apart for many steps.
         if slot.torque_other != 0.0
             || slot.force != Vec2::zeros()
@@ -155,21 +322,21 @@ fn pair_contact(
     let overlap = rsum - dist;
     let arm_i = -n * (ri - 0.5 * overlap);
     let arm_j = n * (rj - 0.5 * overlap);
-    let (wi, wj) = (pebbles.omega[i], pebbles.omega[j]);
-    let v_rel = pebbles.vel[i] + omega_cross(wi, arm_i) - pebbles.vel[j] - omega_cross(wj, arm_j);
+    let (wi, wj) = (own.omega, p.omega[j]);
+    let v_rel = own.vel + omega_cross(wi, arm_i) - p.vel[j] - omega_cross(wj, arm_j);
     let t = perp(n);
-    if slot.deferred.active {
+    if pending {
         // Settle the last step's work with this half step's velocities.
-        let (friction, damping) = slot.deferred.settle(
+        let (friction, damping) = deferred.settle(
             &slot.history,
             v_rel.dot(&n),
             v_rel.dot(&t),
             wi - wj,
-            dt_previous,
+            ctx.dt_previous,
         );
         a.slip_particle += friction;
         a.damping += damping;
-        slot.deferred.active = false;
+        deferred.active = false;
     }
     if !touching {
         slot.history = ContactHistory::default();
@@ -177,10 +344,7 @@ fn pair_contact(
         slot.torque_other = 0.0;
         return;
     }
-    let (mi, mj) = (
-        bodies.mass[pebbles.body[i] as usize],
-        bodies.mass[pebbles.body[j] as usize],
-    );
+    let (mi, mj) = (own.mass, ctx.mass[p.body[j] as usize]);
     // One division for the radius and one for the mass combinations.
     let rolling_radius = ri * rj * (1.0 / rsum);
     let kin = ContactKinematics {
@@ -193,53 +357,51 @@ fn pair_contact(
         relative_spin: wi - wj,
         rolling_radius,
         effective_mass: mi * mj / (mi + mj),
-        dt,
-        energy: track_energy,
+        dt: ctx.dt,
+        energy: E,
     };
-    let p = materials.pair(pebbles.material[i], pebbles.material[j]);
-    let r = contact_response(p, p.law, &kin, &mut slot.history);
+    let pp = ctx.materials.pair(own.material, p.material[j]);
+    let r = contact_response(pp, law::<L>(pp), &kin, &mut slot.history);
     let f = r.normal_force * n + r.shear_force * t;
     slot.force = f;
     slot.torque_other = cross(arm_j, -f) - r.rolling_moment;
-    if track_energy {
-        let (deferred, friction, damping) = DeferredWork::record(&kin, &r);
-        slot.deferred = deferred;
+    if E {
+        let (d, friction, damping) = DeferredWork::record(&kin, &r);
+        *deferred = d;
         a.slip_particle += friction;
         a.damping += damping;
     }
-    a.force += f;
-    a.torque += cross(arm_i, f) + r.rolling_moment;
-    if track_energy {
+    *f_sum += f;
+    *t_sum += cross(arm_i, f) + r.rolling_moment;
+    if E {
         a.strain_normal += r.normal_strain_energy;
         a.strain_shear += r.strain_energy - r.normal_strain_energy;
     }
 }
 
 #[inline(always)]
-fn wall_contact(
-    pebbles: &PebbleSet,
-    bodies: &BodySet,
-    materials: &MaterialTable,
-    walls: &WallSet,
-    dt: Real,
-    dt_previous: Real,
-    track_energy: bool,
-    i: usize,
+fn wall_contact<const E: bool, const L: u8>(
+    ctx: &Ctx,
+    own: &Own,
     slot: &mut WallSlot,
+    f_sum: &mut Vec2,
+    t_sum: &mut Real,
     a: &mut PebbleAccum,
 ) {
-    let ri = pebbles.radius[i];
+    let walls = ctx.walls;
+    let (dt, dt_previous, track_energy) = (ctx.dt, ctx.dt_previous, E);
+    let ri = own.radius;
     let e = &walls.elements[slot.element as usize];
     let wall = &walls.bodies[e.body as usize];
-    let wi = pebbles.omega[i];
-    let hit = wall_hit(&walls.elements, slot.element as usize, pebbles.pos[i], ri);
+    let wi = own.omega;
+    let hit = wall_hit(&walls.elements, slot.element as usize, own.pos, ri);
     if slot.deferred.active {
         // Settle last step's work with this half step's velocities (the contact geometry of
         // last step, moved by one step, is good to O(dt)).
         let n = hit.map_or(slot.normal, |h| h.normal);
         let arm = -n * ri;
-        let point = pebbles.pos[i] + arm;
-        let v_rel = pebbles.vel[i] + omega_cross(wi, arm) - wall.velocity_at(point);
+        let point = own.pos + arm;
+        let v_rel = own.vel + omega_cross(wi, arm) - wall.velocity_at(point);
         let (friction, damping) = slot.deferred.settle(
             &slot.history,
             v_rel.dot(&n),
@@ -260,8 +422,8 @@ fn wall_contact(
     let n = hit.normal;
     let overlap = ri - hit.distance;
     let arm = -n * (ri - 0.5 * overlap);
-    let point = pebbles.pos[i] + arm;
-    let v_rel = pebbles.vel[i] + omega_cross(wi, arm) - wall.velocity_at(point);
+    let point = own.pos + arm;
+    let v_rel = own.vel + omega_cross(wi, arm) - wall.velocity_at(point);
     let t = perp(n);
     let kin = ContactKinematics {
         geometry: ContactGeometry {
@@ -272,12 +434,12 @@ fn wall_contact(
         tangential_velocity: v_rel.dot(&t),
         relative_spin: wi - wall.omega,
         rolling_radius: ri,
-        effective_mass: bodies.mass[pebbles.body[i] as usize],
+        effective_mass: own.mass,
         dt,
         energy: track_energy,
     };
-    let p = materials.pair(pebbles.material[i], e.material);
-    let r = contact_response(p, p.law, &kin, &mut slot.history);
+    let p = ctx.materials.pair(own.material, e.material);
+    let r = contact_response(p, law::<L>(p), &kin, &mut slot.history);
     let f = r.normal_force * n + r.shear_force * t;
     slot.force = f;
     slot.point = point;
@@ -289,8 +451,8 @@ fn wall_contact(
         a.slip_wall += friction;
         a.damping += damping;
     }
-    a.force += f;
-    a.torque += cross(arm, f) + r.rolling_moment;
+    *f_sum += f;
+    *t_sum += cross(arm, f) + r.rolling_moment;
     if track_energy {
         a.strain_normal += r.normal_strain_energy;
         a.strain_shear += r.strain_energy - r.normal_strain_energy;

@@ -140,7 +140,7 @@ impl CpuPipeline {
         lap(&mut times.neighbours);
         let dt_previous = state.contacts.dt_previous;
         compute_forces(
-            &state.particles.pebbles,
+            &mut state.particles.pebbles,
             &state.particles.bodies,
             &state.materials,
             &state.walls,
@@ -159,10 +159,10 @@ impl CpuPipeline {
         let body_energy = integrate_bodies(
             &mut state.particles,
             &state.contacts,
-            &self.accum,
             params.gravity,
             params.damping,
             dt,
+            params.track_energy,
         );
         state.contacts.max_displacement = body_energy.max_displacement_squared.sqrt();
         lap(&mut times.bodies);

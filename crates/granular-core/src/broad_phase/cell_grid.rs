@@ -1,7 +1,8 @@
 //! The cell grid and the neighbour-list rebuild.
 
 use crate::body::PebbleSet;
-use crate::contact::store::{carry_rows, ContactStore, PairSlot, WallSlot};
+use crate::contact::store::{carry_rows, match_rows, ContactStore, PairSlot, WallSlot};
+use crate::contact::DeferredWork;
 use crate::math::{Real, Vec2};
 use crate::narrow_phase::element_distance;
 use crate::wall::WallSet;
@@ -156,9 +157,9 @@ pub fn rebuild(store: &mut ContactStore, pebbles: &PebbleSet, walls: &WallSet) {
                 }
                 // Keep pairs whose last step's work is still to be settled (they touched in the
                 // last step and may have moved apart by more than the skin since).
-                if i + 1 < old_pairs.start.len() {
+                if i + 1 < old_pairs.start.len() && !old_pairs.deferred.is_empty() {
                     for s in old_pairs.row(i) {
-                        if old_pairs.slots[s].deferred.active {
+                        if old_pairs.deferred[s].active {
                             row.push(old_pairs.slots[s].other);
                         }
                     }
@@ -184,19 +185,28 @@ pub fn rebuild(store: &mut ContactStore, pebbles: &PebbleSet, walls: &WallSet) {
         }));
     }
     let old = std::mem::take(&mut store.pairs);
-    carry_rows(
+    // The pending work (energy tracking) moves with the history.
+    let mut deferred = if old.deferred.is_empty() {
+        Vec::new()
+    } else {
+        vec![DeferredWork::default(); slots.len()]
+    };
+    let keys: Vec<u32> = slots.iter().map(|s| s.other).collect();
+    match_rows(
         &old.start,
-        &old.slots,
+        |a| old.slots[a].other,
         &start,
-        &mut slots,
-        |s| s.other,
+        |b| keys[b],
         |a, b| {
-            b.history = a.history;
-            b.deferred = a.deferred;
+            slots[b].history = old.slots[a].history;
+            if !deferred.is_empty() {
+                deferred[b] = old.deferred[a];
+            }
         },
     );
     store.pairs.start = start;
     store.pairs.slots = slots;
+    store.pairs.deferred = deferred;
     store.pairs.build_lower(n);
 
     // Wall candidates: elements within r + skin of the pebble (either side).

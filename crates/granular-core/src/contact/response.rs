@@ -117,7 +117,7 @@ pub fn contact_response(
         normal_force = 0.0;
     }
     let mut shear_force = shear_new;
-    if !sliding && p.shear_damping > 0.0 {
+    if p.shear_damping > 0.0 && !sliding {
         let shear_damping = 2.0 * p.shear_damping * (k.effective_mass * ks).sqrt();
         shear_force -= shear_damping * k.tangential_velocity;
     }

@@ -7,7 +7,8 @@ use super::response::{ContactHistory, DeferredWork};
 use crate::math::{Real, Vec2};
 use serde::{Deserialize, Serialize};
 
-/// One potential disk-disk contact (i, j) with j > i, stored in row i.
+/// One potential disk-disk contact (i, j) with j > i, stored in row i. Kept small (48 bytes):
+/// the energy-only deferred work lives apart, in [`PairList::deferred`].
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct PairSlot {
     /// The partner pebble j (> i).
@@ -18,8 +19,6 @@ pub struct PairSlot {
     pub force: Vec2,
     /// Moment on pebble j about its centre this step [N m].
     pub torque_other: Real,
-    /// This step's work, settled at the next step (energy tracking).
-    pub deferred: DeferredWork,
 }
 
 /// One potential disk-wall contact, stored in the pebble's row.
@@ -48,6 +47,9 @@ pub struct PairList {
     pub start: Vec<u32>,
     /// Slots, row by row, partners ascending.
     pub slots: Vec<PairSlot>,
+    /// Each slot's work of the last step, settled at the next step (energy tracking): either
+    /// empty (no work pending, as after a step without energy tracking) or one per slot.
+    pub deferred: Vec<DeferredWork>,
     /// For each pebble j, the slots (i, j) with i < j, ascending in i (compressed rows).
     pub lower_start: Vec<u32>,
     /// Slot indices of the lower incidence.
@@ -121,6 +123,33 @@ impl WallContactList {
     #[inline(always)]
     pub fn row(&self, i: usize) -> std::ops::Range<usize> {
         self.start[i] as usize..self.start[i + 1] as usize
+    }
+}
+
+/// Calls `found(a, b)` for every slot `b` of the `new` rows whose key is in the same row of the
+/// `old` rows, at slot `a` (both sorted by key within each row).
+pub(crate) fn match_rows(
+    old_start: &[u32],
+    old_key: impl Fn(usize) -> u32,
+    new_start: &[u32],
+    new_key: impl Fn(usize) -> u32,
+    mut found: impl FnMut(usize, usize),
+) {
+    let rows = new_start
+        .len()
+        .saturating_sub(1)
+        .min(old_start.len().saturating_sub(1));
+    for i in 0..rows {
+        let (mut a, a_end) = (old_start[i] as usize, old_start[i + 1] as usize);
+        for s in new_start[i] as usize..new_start[i + 1] as usize {
+            let k = new_key(s);
+            while a < a_end && old_key(a) < k {
+                a += 1;
+            }
+            if a < a_end && old_key(a) == k {
+                found(a, s);
+            }
+        }
     }
 }
 

@@ -9,7 +9,6 @@
 
 use crate::body::{Particles, DOF_ROT, DOF_X, DOF_Y};
 use crate::contact::ContactStore;
-use crate::forces::PebbleAccum;
 use crate::math::{cross, omega_cross, rotate, Real, Vec2};
 use crate::state::BodyDamping;
 use rayon::prelude::*;
@@ -86,15 +85,17 @@ fn split_by_bodies<'a, T>(
     out
 }
 
-/// Gathers the pebble forces, sums them onto their bodies, damps, advances the bodies by one
-/// step and moves their pebbles.
+/// Gathers the pebble forces (each pebble's own-row sums, which the force stage left in
+/// `pebbles.force` / `pebbles.torque`, plus its lower-triangle slots), sums them onto their
+/// bodies, damps, advances the bodies by one step and moves their pebbles. The energy terms are
+/// only formed with `track_energy` (else they are zero); the speed and displacement maxima always.
 pub fn integrate_bodies(
     particles: &mut Particles,
     store: &ContactStore,
-    accum: &[PebbleAccum],
     gravity: Vec2,
     damping: BodyDamping,
     dt: Real,
+    track_energy: bool,
 ) -> BodyEnergy {
     let b = &mut particles.bodies;
     let p = &mut particles.pebbles;
@@ -128,6 +129,7 @@ pub fn integrate_bodies(
         .map(
             |(chunk, (pos, angle, vel, omega, force, torque, pp, pv, pw, pf, pt))| {
                 let mut e = BodyEnergy::default();
+                let mut speed2: Real = 0.0;
                 let first_pebble = start[chunk * CHUNK] as usize;
                 for k in 0..pos.len() {
                     let body = chunk * CHUNK + k;
@@ -137,9 +139,9 @@ pub fn integrate_bodies(
                     let mut f_contact = Vec2::zeros();
                     let mut t_contact = 0.0;
                     for q in pebbles.clone() {
-                        let a = &accum[q];
-                        let mut fq = a.force;
-                        let mut tq = a.torque;
+                        let local = q - first_pebble;
+                        let mut fq = pf[local];
+                        let mut tq = pt[local];
                         for &s in &pairs.lower_slot
                             [pairs.lower_start[q] as usize..pairs.lower_start[q + 1] as usize]
                         {
@@ -147,7 +149,6 @@ pub fn integrate_bodies(
                             fq -= slot.force;
                             tq += slot.torque_other;
                         }
-                        let local = q - first_pebble;
                         pf[local] = fq;
                         pt[local] = tq;
                         f_contact += fq;
@@ -178,15 +179,18 @@ pub fn integrate_bodies(
                     if fixed & DOF_ROT != 0 {
                         w_new = 0.0;
                     }
-                    let v_mid: Vec2 = (v + v_new) * 0.5;
-                    let w_mid = 0.5 * (w + w_new);
-                    e.body_work -= m * gravity.dot(&v_mid) * dt;
-                    e.applied_work += (f_applied.dot(&v_mid) + t_applied * w_mid) * dt;
-                    e.damping_local -= (f_local.dot(&v_mid) + t_local * w_mid) * dt;
-                    e.damping_viscous -= (f_viscous.dot(&v_mid) + t_viscous * w_mid) * dt;
-                    e.kinetic_translation += 0.5 * m * v_new.norm_squared();
-                    e.kinetic_rotation += 0.5 * inertia * w_new * w_new;
-                    e.max_speed = e.max_speed.max(v_new.norm());
+                    if track_energy {
+                        let v_mid: Vec2 = (v + v_new) * 0.5;
+                        let w_mid = 0.5 * (w + w_new);
+                        e.body_work -= m * gravity.dot(&v_mid) * dt;
+                        e.applied_work += (f_applied.dot(&v_mid) + t_applied * w_mid) * dt;
+                        e.damping_local -= (f_local.dot(&v_mid) + t_local * w_mid) * dt;
+                        e.damping_viscous -= (f_viscous.dot(&v_mid) + t_viscous * w_mid) * dt;
+                        e.kinetic_translation += 0.5 * m * v_new.norm_squared();
+                        e.kinetic_rotation += 0.5 * inertia * w_new * w_new;
+                    }
+                    // sqrt is monotonic: the largest speed is the root of the largest square.
+                    speed2 = speed2.max(v_new.norm_squared());
                     vel[k] = v_new;
                     omega[k] = w_new;
                     pos[k] += v_new * dt;
@@ -211,6 +215,7 @@ pub fn integrate_bodies(
                         }
                     }
                 }
+                e.max_speed = speed2.sqrt();
                 e
             },
         )
