@@ -151,8 +151,9 @@ impl State {
         })
     }
 
-    /// A hash of the full dynamic state (positions, velocities, angles, contact histories, wall
-    /// poses, energies): equal hashes mean bitwise-equal runs.
+    /// A hash of the full dynamic state: body poses and velocities, wall poses and velocities,
+    /// contact histories (by pair), every energy term, time and time step. Equal hashes mean
+    /// bitwise-equal runs; the hash does not depend on the neighbour-list rebuild schedule.
     pub fn state_hash(&self) -> u64 {
         use std::hash::Hasher;
         let mut h = std::collections::hash_map::DefaultHasher::new();
@@ -169,11 +170,51 @@ impl State {
                 h.write_u64(v.to_bits());
             }
         }
+        // Contact histories, keyed by the pair (not the slot, whose position depends on the
+        // rebuild schedule); pairs without history are skipped for the same reason.
+        let pairs = &self.contacts.pairs;
+        for i in 0..pairs.start.len().saturating_sub(1) {
+            for s in pairs.row(i) {
+                let slot = &pairs.slots[s];
+                if slot.history != Default::default() {
+                    h.write_u64(i as u64);
+                    h.write_u32(slot.other);
+                    h.write_u64(slot.history.shear_force.to_bits());
+                    h.write_u64(slot.history.rolling_moment.to_bits());
+                }
+            }
+        }
+        let walls = &self.contacts.walls;
+        for i in 0..walls.start.len().saturating_sub(1) {
+            for s in walls.row(i) {
+                let slot = &walls.slots[s];
+                if slot.history != Default::default() {
+                    h.write_u64(i as u64);
+                    h.write_u32(slot.element);
+                    h.write_u64(slot.history.shear_force.to_bits());
+                    h.write_u64(slot.history.rolling_moment.to_bits());
+                }
+            }
+        }
+        let e = &self.energy;
+        for part in &e.boundary {
+            h.write_u64(part[0].to_bits());
+            h.write_u64(part[1].to_bits());
+        }
         for v in [
             self.time,
             self.dt,
-            self.energy.boundary_total(),
-            self.energy.friction_particle_particle,
+            e.body,
+            e.applied,
+            e.strain_normal,
+            e.strain_shear,
+            e.kinetic_translation,
+            e.kinetic_rotation,
+            e.friction_particle_particle,
+            e.friction_particle_wall,
+            e.damping_local,
+            e.damping_viscous,
+            e.initial,
         ] {
             h.write_u64(v.to_bits());
         }

@@ -25,19 +25,9 @@ pub fn needs_rebuild(store: &ContactStore, pebbles: &PebbleSet, walls: &WallSet)
         .map(|(p, q)| (p - q).norm_squared())
         .reduce(|| 0.0, Real::max)
         .sqrt();
-    let mut max_wall: Real = 0.0;
-    for (k, b) in walls.bodies.iter().enumerate() {
-        let Some(&(pos0, angle0)) = store.wall_pose_at_build.get(k) else {
-            return true;
-        };
-        let extent = walls
-            .elements
-            .iter()
-            .filter(|e| e.body as usize == k)
-            .map(|e| e.local.extent())
-            .fold(0.0, Real::max);
-        max_wall = max_wall.max((b.pos - pos0).norm() + (b.angle - angle0).abs() * extent);
-    }
+    let Some(max_wall) = max_wall_displacement(store, walls) else {
+        return true;
+    };
     2.0 * max_pebble > store.skin || max_pebble + max_wall > store.skin
 }
 
