@@ -22,19 +22,23 @@ bin="$root/target/release/granular"
 out=$(mktemp)
 for rep in $(seq "$reps"); do
   for t in 1 2; do
-    "$bin" bench --preset "$preset" --threads "$t" --json | tee -a "$out"
+    "$bin" bench --preset "$preset" --threads "$t" --energy false --json | tee -a "$out"
+    "$bin" bench --preset "$preset" --threads "$t" --energy true --json | tee -a "$out"
     "$here/lammps/run.sh" --preset "$preset" --ranks "$t" --jitter 5e-5 2>/dev/null | tee -a "$out"
   done
 done
 python3 - "$out" <<'PY'
 import json, statistics, sys
 runs = [json.loads(l) for l in open(sys.argv[1]) if l.startswith("{")]
-def med(code, t):
+def med(code, t, energy=None):
     key = "threads" if code == "granular" else "ranks"
-    v = [r["particle_steps_per_s"] for r in runs if r["code"] == code and r[key] == t]
+    v = [r["particle_steps_per_s"] for r in runs if r["code"] == code and r[key] == t
+         and (energy is None or r.get("energy_tracking") == energy)]
     return statistics.median(v), len(v)
 for t in (1, 2):
-    g, ng = med("granular", t)
     l, nl = med("lammps", t)
-    print(f"{t} thread(s)/rank(s): granular {g:.3e} (median of {ng}), lammps {l:.3e} (median of {nl}), ratio {g/l:.2f}")
+    for energy in (False, True):
+        g, ng = med("granular", t, energy)
+        print(f"{t} thread(s)/rank(s), energy ledger {'on ' if energy else 'off'}: granular {g:.3e} "
+              f"(median of {ng}), lammps {l:.3e} (median of {nl}), ratio {g/l:.2f}")
 PY
