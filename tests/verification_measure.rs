@@ -281,3 +281,73 @@ fn settled_corn_bed_reaches_equilibrium_with_thesis_packing() {
         "distinct partners <= contacts"
     );
 }
+
+/// Rain filling places grains clear of each other and of any wall standing in the region (a tool
+/// inserted before the fill), deterministically from the seed.
+#[test]
+fn rain_fill_keeps_clear_of_walls_and_grains() {
+    let mut state = state_with(quiet_params(1e-5), grain(1e5, 1e5, 0.3, 0.0, 0.0), 0.3);
+    let steel = state.materials.id("steel").unwrap();
+    let tool = state
+        .walls
+        .add_body("tool", Vec2::zeros(), WallMotion::fixed())
+        .unwrap();
+    state
+        .walls
+        .add_segment(
+            tool,
+            "plate",
+            steel,
+            Vec2::new(0.05, 0.0),
+            Vec2::new(0.05, 0.08),
+            true,
+        )
+        .unwrap();
+    state
+        .walls
+        .add_arc(
+            tool,
+            "curve",
+            steel,
+            Vec2::new(0.03, 0.06),
+            0.01,
+            0.0,
+            6.0,
+            false,
+            false,
+        )
+        .unwrap();
+    let fill = RainFill {
+        lo: Vec2::zeros(),
+        hi: Vec2::new(0.1, 0.1),
+        count: 200,
+        material: "grain".into(),
+        grain: Grain::Disk(SizeDistribution::Uniform {
+            min: 0.002,
+            max: 0.003,
+        }),
+        seed: 9,
+        attempts: 2000,
+    };
+    let mut again = state.clone();
+    rain_fill(&mut state, &fill).unwrap();
+    rain_fill(&mut again, &fill).unwrap();
+    assert_eq!(
+        state.particles, again.particles,
+        "deterministic from the seed"
+    );
+    let p = &state.particles.pebbles;
+    for k in 0..p.len() {
+        for e in &state.walls.elements {
+            let d = granular_core::narrow_phase::element_distance(e, p.pos[k]);
+            assert!(
+                d >= p.radius[k],
+                "grain {k} overlaps a wall: {d} < {}",
+                p.radius[k]
+            );
+        }
+        for l in k + 1..p.len() {
+            assert!((p.pos[k] - p.pos[l]).norm() >= p.radius[k] + p.radius[l]);
+        }
+    }
+}

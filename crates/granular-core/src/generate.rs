@@ -134,7 +134,8 @@ pub struct RainFill {
 }
 
 /// Places `count` grains at random non-overlapping positions (and random orientations) inside the
-/// region; errors if the region is too full. Returns the body indices.
+/// region, clear of the existing grains and of every wall element; errors if the region is too
+/// full. Returns the body indices.
 pub fn rain_fill(state: &mut State, spec: &RainFill) -> Result<Vec<usize>> {
     let material = state.materials.id(&spec.material)?;
     if !(spec.hi.x > spec.lo.x && spec.hi.y > spec.lo.y) {
@@ -186,6 +187,7 @@ pub fn rain_fill(state: &mut State, spec: &RainFill) -> Result<Vec<usize>> {
     for (k, p) in placed.iter().enumerate() {
         grid.entry(key(p.0)).or_default().push(k);
     }
+    let walls = state.walls.elements.clone();
     let mut bodies = Vec::with_capacity(spec.count);
     for g in 0..spec.count {
         let mut done = false;
@@ -230,7 +232,14 @@ pub fn rain_fill(state: &mut State, spec: &RainFill) -> Result<Vec<usize>> {
                     })
                 })
             });
-            if !free {
+            // Nor may it overlap a wall (a tool standing in the fill region).
+            let clear_of_walls = disks.iter().all(|(c, r)| {
+                let p = centre + c;
+                walls
+                    .iter()
+                    .all(|e| crate::narrow_phase::element_distance(e, p) >= *r)
+            });
+            if !free || !clear_of_walls {
                 continue;
             }
             let b = match &template_props {
