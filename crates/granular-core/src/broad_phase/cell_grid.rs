@@ -1,7 +1,7 @@
 //! The cell grid and the neighbour-list rebuild.
 
 use crate::body::PebbleSet;
-use crate::contact::store::{carry_rows, match_rows, ContactStore, PairSlot, WallSlot};
+use crate::contact::store::{match_rows, ContactStore, PairSlot, WallSlot};
 use crate::contact::DeferredWork;
 use crate::math::{Real, Vec2};
 use crate::narrow_phase::element_distance;
@@ -231,16 +231,17 @@ pub fn rebuild(store: &mut ContactStore, pebbles: &PebbleSet, walls: &WallSet) {
         wstart.push(wslots.len() as u32);
     }
     let old = std::mem::take(&mut store.walls);
-    carry_rows(
+    let new_keys: Vec<u32> = wslots.iter().map(|s| s.element).collect();
+    match_rows(
         &old.start,
-        &old.slots,
+        |a| old.slots[a].element,
         &wstart,
-        &mut wslots,
-        |s| s.element,
-        |a, b| {
-            b.history = a.history;
-            b.deferred = a.deferred;
-            b.normal = a.normal;
+        |s| new_keys[s],
+        |a, s| {
+            let (from, to) = (&old.slots[a], &mut wslots[s]);
+            to.history = from.history;
+            to.deferred = from.deferred;
+            to.normal = from.normal;
         },
     );
     store.walls.start = wstart;

@@ -152,30 +152,3 @@ pub(crate) fn match_rows(
         }
     }
 }
-
-/// Carries histories from `old` rows into `new` rows (both sorted by key within each row).
-pub(crate) fn carry_rows<S: Copy>(
-    old_start: &[u32],
-    old: &[S],
-    new_start: &[u32],
-    new: &mut [S],
-    key: impl Fn(&S) -> u32,
-    copy: impl Fn(&S, &mut S),
-) {
-    let rows = new_start
-        .len()
-        .saturating_sub(1)
-        .min(old_start.len().saturating_sub(1));
-    for i in 0..rows {
-        let (mut a, a_end) = (old_start[i] as usize, old_start[i + 1] as usize);
-        for s in new_start[i] as usize..new_start[i + 1] as usize {
-            let k = key(&new[s]);
-            while a < a_end && key(&old[a]) < k {
-                a += 1;
-            }
-            if a < a_end && key(&old[a]) == k {
-                copy(&old[a], &mut new[s]);
-            }
-        }
-    }
-}

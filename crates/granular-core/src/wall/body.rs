@@ -226,27 +226,8 @@ impl WallSet {
         for v in [lo.x, lo.y, hi.x, hi.y] {
             check_finite(&format!("walls[{}].{part}: coordinate", b.name), v)?;
         }
-        // Store in the body frame of the current pose.
-        let local = world.transformed(Vec2::zeros(), 0.0);
-        let local = match local {
-            Shape::Segment { start, end } => Shape::Segment {
-                start: crate::math::rotate(start - b.pos, -b.angle),
-                end: crate::math::rotate(end - b.pos, -b.angle),
-            },
-            Shape::Arc {
-                centre,
-                radius,
-                start_angle,
-                sweep,
-                inner,
-            } => Shape::Arc {
-                centre: crate::math::rotate(centre - b.pos, -b.angle),
-                radius,
-                start_angle: start_angle - b.angle,
-                sweep,
-                inner,
-            },
-        };
+        // Stored in the body frame of the current pose.
+        let local = world.in_body_frame(b.pos, b.angle);
         let part = self.part_id(body, part);
         self.elements.push(WallElement {
             body,

@@ -57,6 +57,12 @@ impl Shape {
         }
     }
 
+    /// The shape expressed in the frame of a body at pose (`pos`, `angle`): the inverse of
+    /// [`Shape::transformed`].
+    pub fn in_body_frame(&self, pos: Vec2, angle: Real) -> Shape {
+        self.transformed(-rotate(pos, -angle), -angle)
+    }
+
     /// End points (start, end).
     pub fn end_points(&self) -> (Vec2, Vec2) {
         match *self {
@@ -123,4 +129,34 @@ pub struct WallElement {
     pub start_neighbour: Option<u32>,
     /// The element sharing the end node, if any.
     pub end_neighbour: Option<u32>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn body_frame_is_the_inverse_of_the_world_transform() {
+        let (pos, angle) = (Vec2::new(0.3, -1.2), 0.7);
+        for shape in [
+            Shape::Segment {
+                start: Vec2::new(1.0, 2.0),
+                end: Vec2::new(-0.5, 0.25),
+            },
+            Shape::Arc {
+                centre: Vec2::new(0.2, 0.1),
+                radius: 0.5,
+                start_angle: 1.0,
+                sweep: 2.0,
+                inner: true,
+            },
+        ] {
+            let back = shape.in_body_frame(pos, angle).transformed(pos, angle);
+            let ((a0, a1), (b0, b1)) = (shape.end_points(), back.end_points());
+            assert!(
+                (a0 - b0).norm() < 1e-14 && (a1 - b1).norm() < 1e-14,
+                "{shape:?} -> {back:?}"
+            );
+        }
+    }
 }
