@@ -7,8 +7,9 @@ use crate::state::State;
 use std::io::Write;
 use std::path::Path;
 
-/// Format tag written before the state.
-const MAGIC: &[u8; 8] = b"GRNCKPT1";
+/// Format tag written before the state (2: the energy ledger's `removed` term and the bodies'
+/// `next_id`).
+const MAGIC: &[u8; 8] = b"GRNCKPT2";
 
 /// Writes `bytes` to `path` atomically.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
@@ -41,6 +42,12 @@ pub fn to_bytes(state: &State) -> Result<Vec<u8>> {
 
 /// Deserializes a state.
 pub fn from_bytes(bytes: &[u8]) -> Result<State> {
+    if bytes.starts_with(b"GRNCKPT1") {
+        return Err(GranularError::Io {
+            path: "<checkpoint>".into(),
+            message: "a checkpoint of format 1 (an older granular); this version reads format 2: rerun the scenario".into(),
+        });
+    }
     if bytes.len() < MAGIC.len() || &bytes[..MAGIC.len()] != MAGIC {
         return Err(GranularError::Io {
             path: "<checkpoint>".into(),

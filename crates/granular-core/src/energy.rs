@@ -4,8 +4,10 @@
 //! parts); `body` is the work done *against* gravity (the potential energy gained); `friction`
 //! and `damping` are energies dissipated (>= 0 in the sum); `strain` and `kinetic` are the
 //! current stored energies. The balance is
-//! `boundary + applied + initial = body + strain + kinetic + friction + damping` (`applied`: the
-//! work of external loads put on the bodies, zero unless some are), and
+//! `boundary + applied + initial = body + strain + kinetic + friction + damping + removed`
+//! (`applied`: the work of external loads put on the bodies, zero unless some are; `removed`:
+//! the kinetic and strain energy carried away by bodies taken out of the run, as the rig's
+//! constant-depth mode does), and
 //! [`EnergyLedger::residual`] is the left side minus the right side.
 //!
 //! Discretisation: every work increment uses the mid-step velocity (v(t - dt/2) + v(t + dt/2)) / 2,
@@ -42,6 +44,9 @@ pub struct EnergyLedger {
     pub damping_local: Real,
     /// Energy dissipated by viscous damping (contact dashpots and body viscous damping).
     pub damping_viscous: Real,
+    /// Kinetic energy of removed bodies and strain energy of their contacts at removal.
+    #[serde(default)]
+    pub removed: Real,
     /// Strain + kinetic energy when tracking started.
     pub initial: Real,
     /// Whether `initial` has been set.
@@ -69,10 +74,15 @@ impl EnergyLedger {
     pub fn damping(&self) -> Real {
         self.damping_local + self.damping_viscous
     }
-    /// boundary + applied + initial - (body + strain + kinetic + friction + damping).
+    /// boundary + applied + initial - (body + strain + kinetic + friction + damping + removed).
     pub fn residual(&self) -> Real {
         self.boundary_total() + self.applied + self.initial
-            - (self.body + self.strain() + self.kinetic() + self.friction() + self.damping())
+            - (self.body
+                + self.strain()
+                + self.kinetic()
+                + self.friction()
+                + self.damping()
+                + self.removed)
     }
     /// The largest magnitude among the terms, a scale for the residual.
     pub fn scale(&self) -> Real {
@@ -85,6 +95,7 @@ impl EnergyLedger {
             self.kinetic(),
             self.friction(),
             self.damping(),
+            self.removed,
         ]
         .into_iter()
         .fold(0.0, Real::max)

@@ -458,3 +458,67 @@ fn wall_contact<const E: bool, const L: u8>(
         a.strain_shear += r.strain_energy - r.normal_strain_energy;
     }
 }
+
+/// The energy held and owed, between two steps, by the contacts that `leaving` (one flag per
+/// pebble) takes away: every pair slot with a leaving pebble on either side and every wall slot
+/// of a leaving pebble. Each is evaluated by the force kernel itself on a copy of its slot, with
+/// a zero time step (no history advances): the last step's work still pending is settled with the
+/// current velocities, as the next step would settle it (`slip_*`, `damping`), and the strain
+/// energy is that of the current positions (`strain_*`). Used when bodies are removed.
+pub(crate) fn leaving_contact_energy(
+    pebbles: &PebbleSet,
+    bodies: &BodySet,
+    materials: &MaterialTable,
+    walls: &WallSet,
+    store: &ContactStore,
+    leaving: &[bool],
+) -> PebbleAccum {
+    let n = pebbles.len();
+    let mut a = PebbleAccum::default();
+    let pairs = &store.pairs;
+    let built = pairs.start.len() == n + 1 && store.walls.start.len() == n + 1;
+    if !built {
+        return a;
+    }
+    let ctx = Ctx {
+        p: PebbleView {
+            pos: &pebbles.pos,
+            vel: &pebbles.vel,
+            omega: &pebbles.omega,
+            radius: &pebbles.radius,
+            material: &pebbles.material,
+            body: &pebbles.body,
+        },
+        mass: &bodies.mass,
+        materials,
+        walls,
+        dt: 0.0,
+        dt_previous: store.dt_previous,
+    };
+    let (mut f, mut t) = (Vec2::zeros(), 0.0);
+    for i in 0..n {
+        let own = Own {
+            pos: pebbles.pos[i],
+            vel: pebbles.vel[i],
+            omega: pebbles.omega[i],
+            radius: pebbles.radius[i],
+            material: pebbles.material[i],
+            mass: bodies.mass[pebbles.body[i] as usize],
+        };
+        for s in pairs.row(i) {
+            if !(leaving[i] || leaving[pairs.slots[s].other as usize]) {
+                continue;
+            }
+            let mut slot = pairs.slots[s];
+            let mut deferred = pairs.deferred.get(s).copied().unwrap_or_default();
+            pair_contact::<true, ANY>(&ctx, &own, &mut slot, &mut deferred, &mut f, &mut t, &mut a);
+        }
+        if leaving[i] {
+            for s in store.walls.row(i) {
+                let mut slot = store.walls.slots[s];
+                wall_contact::<true, ANY>(&ctx, &own, &mut slot, &mut f, &mut t, &mut a);
+            }
+        }
+    }
+    a
+}

@@ -45,6 +45,7 @@ pub mod measure;
 pub mod narrow_phase;
 pub mod pipeline;
 pub mod presets;
+pub mod removal;
 pub mod state;
 pub mod wall;
 

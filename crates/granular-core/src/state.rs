@@ -214,6 +214,7 @@ impl State {
             e.friction_particle_wall,
             e.damping_local,
             e.damping_viscous,
+            e.removed,
             e.initial,
         ] {
             h.write_u64(v.to_bits());

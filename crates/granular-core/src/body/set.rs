@@ -70,8 +70,12 @@ pub struct BodySet {
     pub applied_torque: Vec<Real>,
     /// First pebble of each body; the pebbles of body b are `pebble_start[b]..pebble_start[b+1]`.
     pub pebble_start: Vec<u32>,
-    /// A stable identifier (creation order).
+    /// A stable identifier (creation order), never reused: the same body keeps it when others
+    /// are removed.
     pub id: Vec<u64>,
+    /// The id the next body added gets.
+    #[serde(default)]
+    pub next_id: u64,
 }
 
 impl BodySet {
@@ -138,7 +142,9 @@ impl Particles {
         if b.pebble_start.is_empty() {
             b.pebble_start.push(0);
         }
-        let id = b.pos.len() as u64;
+        // Ids are never reused, also after bodies were removed.
+        let id = b.next_id.max(b.id.last().map_or(0, |last| last + 1));
+        b.next_id = id + 1;
         b.pos.push(pos);
         b.angle.push(angle);
         b.vel.push(Vec2::zeros());
