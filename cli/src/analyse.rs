@@ -127,6 +127,39 @@ fn grains_of(f: &Frame) -> Result<Grains, String> {
     Grains::new(pos, f.radius.clone(), f.body.clone()).map_err(|e| e.to_string())
 }
 
+/// The grains of two samples restricted to the bodies present in both, matched by body id (the
+/// constant-depth mode removes bodies between samples; the survivors keep their order). Frames
+/// without ids (older runs) must hold the same bodies.
+fn common_grains(a: &Frame, b: &Frame) -> Result<(Grains, Grains), String> {
+    if a.body_id.is_empty() || b.body_id.is_empty() {
+        let (g0, g1) = (grains_of(a)?, grains_of(b)?);
+        if g0.bodies() != g1.bodies() {
+            return Err("the particle count changed between the two samples".into());
+        }
+        return Ok((g0, g1));
+    }
+    let ids = |f: &Frame| f.body_id.iter().copied().collect::<std::collections::HashSet<u64>>();
+    let (ids_a, ids_b) = (ids(a), ids(b));
+    let keep = |f: &Frame, other: &std::collections::HashSet<u64>| {
+        let (mut pos, mut radius, mut body) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut bodies, mut last) = (0u32, None);
+        for (k, &id) in f.body_id.iter().enumerate() {
+            if !other.contains(&id) {
+                continue;
+            }
+            if last != Some(id) {
+                bodies += 1;
+                last = Some(id);
+            }
+            pos.push(Vec2::new(f.position[2 * k], f.position[2 * k + 1]));
+            radius.push(f.radius[k]);
+            body.push(bodies - 1);
+        }
+        Grains::new(pos, radius, body).map_err(|e| e.to_string())
+    };
+    Ok((keep(a, &ids_b)?, keep(b, &ids_a)?))
+}
+
 fn v2(v: &[f64]) -> Vec<Vec2> {
     v.chunks(2).map(|c| Vec2::new(c[0], c[1])).collect()
 }
@@ -430,7 +463,7 @@ fn energies(
     let term = |n: &str| c.col(&format!("energy.{n}"));
     let zeros = vec![0.0; dx.len()];
     let get = |n: &str| term(n).unwrap_or_else(|| zeros.clone());
-    let (b, ap, bo, st, ki, fr, fw, da, re) = (
+    let (b, ap, bo, st, ki, fr, fw, da, rm, re) = (
         get("boundary"),
         get("applied"),
         get("body"),
@@ -439,6 +472,7 @@ fn energies(
         get("friction"),
         get("friction_particle_wall"),
         get("damping"),
+        get("removed"),
         get("residual"),
     );
     let totals = |k: usize| ra::EnergyTotals {
@@ -450,6 +484,7 @@ fn energies(
         friction: fr[k],
         friction_particle_wall: fw[k],
         damping: da[k],
+        removed: rm[k],
         residual: re[k],
     };
     let sel = |v: &[f64]| rows.iter().map(|&k| v[k]).collect::<Vec<f64>>();
@@ -488,6 +523,7 @@ fn energies(
                         q.friction,
                         q.friction_particle_wall,
                         q.damping,
+                        q.removed,
                         q.residual,
                         q.sum(),
                     ]
@@ -499,7 +535,7 @@ fn energies(
                     s.points.push((travel[k] * 1e3, v));
                 }
             }
-            None => row.extend(std::iter::repeat_n(String::new(), 8)),
+            None => row.extend(std::iter::repeat_n(String::new(), 9)),
         }
         data.push(row);
     }
@@ -512,7 +548,7 @@ fn energies(
     csv(
         &p,
         &format!(
-            "travel,{draft_name},vertical_work,boundary_work,applied_work,body_share,strain_share,kinetic_share,friction_share,friction_particle_wall_share,damping_share,residual_share,sum_of_shares"
+            "travel,{draft_name},vertical_work,boundary_work,applied_work,body_share,strain_share,kinetic_share,friction_share,friction_particle_wall_share,damping_share,removed_share,residual_share,sum_of_shares"
         ),
         &data,
     )?;
@@ -547,7 +583,7 @@ fn energies(
             "body": q.body, "strain": q.strain, "kinetic": q.kinetic, "friction": q.friction,
             "friction_particle_wall": q.friction_particle_wall,
             "wall_share_of_friction": q.wall_share_of_friction,
-            "damping": q.damping, "residual": q.residual, "sum": q.sum(),
+            "damping": q.damping, "removed": q.removed, "residual": q.residual, "sum": q.sum(),
         })),
     }))
 }
@@ -836,6 +872,14 @@ fn psi(
     b: &scenario::BladeSection,
     g: &rig::geometry::BladeGeometry,
 ) -> Result<Value, String> {
+    if c.inp.s.constant_depth.is_some() {
+        // psi measures the heave; the constant-depth mode removes it.
+        c.skipped.push(
+            "compressibility: [constant_depth] removes the material that rises above the surface"
+                .into(),
+        );
+        return Ok(Value::Null);
+    }
     let Some(start) = c.snap("start") else {
         c.skipped
             .push("compressibility: no sample before the blade moved".into());
@@ -1088,11 +1132,7 @@ fn particle_fields(c: &mut Ctx, r: &Resolved, tool_body: usize) -> Result<Value,
         return Ok(Value::Object(out));
     };
     let (reset, end) = (reset.clone(), end.clone());
-    let g0 = grains_of(&reset.frame)?;
-    let g1 = grains_of(&end.frame)?;
-    if g0.bodies() != g1.bodies() {
-        return Err("the particle count changed between the reset and the window end".into());
-    }
+    let (g0, g1) = common_grains(&reset.frame, &end.frame)?;
     let p0 = g0.body_points();
     let p1 = g1.body_points();
     let d_reset = Vec2::new(reset.displacement[0], reset.displacement[1]);

@@ -33,6 +33,9 @@ pub struct Frame {
     pub radius: Vec<f64>,
     /// Body index of each pebble.
     pub body: Vec<u32>,
+    /// The stable id of each pebble's body (matches bodies across frames when some were removed).
+    #[serde(default)]
+    pub body_id: Vec<u64>,
     /// Material id of each pebble.
     pub material: Vec<u32>,
     /// Touching pebble pairs (i, j interleaved).
@@ -70,6 +73,7 @@ pub fn frame_of(state: &State, index: usize, stage: usize) -> Frame {
         f.omega.push(p.omega[k]);
         f.radius.push(p.radius[k]);
         f.body.push(p.body[k]);
+        f.body_id.push(b.id[p.body[k] as usize]);
         f.material.push(p.material[k]);
     }
     // Before the first step the neighbour lists are not built yet: no contacts.
@@ -235,7 +239,8 @@ fn write_h5_to(
         dataset(&g, "velocity", &fr.velocity, 2)?;
         dataset(&g, "omega", &fr.omega, 1)?;
         dataset(&g, "radius", &fr.radius, 1)?;
-        dataset(&g, "body_id", &fr.body, 1)?;
+        dataset(&g, "body", &fr.body, 1)?;
+        dataset(&g, "body_id", &fr.body_id, 1)?;
         dataset(&g, "material", &fr.material, 1)?;
         dataset(&g, "contact_pebbles", &fr.contact_pebbles, 2)?;
         dataset(&g, "contact_force", &fr.contact_force, 2)?;
@@ -299,7 +304,7 @@ pub fn write_particles_vtp(path: &Path, f: &Frame) -> Result<(), String> {
     let scal = |name: &str, v: Vec<f64>| Attribute::scalars(name, 1).with_data(v);
     let data = vec![
         scal("radius", f.radius.clone()),
-        Attribute::scalars("body_id", 1).with_data(f.body.clone()),
+        Attribute::scalars("body_id", 1).with_data(f.body_id.clone()),
         Attribute::scalars("material", 1).with_data(f.material.clone()),
         Attribute::vectors("velocity").with_data(vel),
         scal("angle", f.angle.clone()),

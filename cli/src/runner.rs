@@ -24,7 +24,7 @@ use std::time::Instant;
 /// Set by the Ctrl-C handler.
 static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 
-const RUN_MAGIC: &[u8; 8] = b"GRNRUN01";
+const RUN_MAGIC: &[u8; 8] = b"GRNRUN02";
 
 /// Arguments of `granular check`.
 #[derive(clap::Args)]
@@ -124,6 +124,25 @@ pub struct Progress {
     pub wall_clock_s: f64,
     /// The particle samples kept for the rig analyses (`[analysis]`).
     pub analysis: Vec<crate::analyse::AnalysisSnapshot>,
+    /// What the constant-depth mode removed so far.
+    pub removed: RemovalLog,
+}
+
+/// The running totals of the constant-depth mode's removals (`[constant_depth]`).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct RemovalLog {
+    /// Removals that took something away.
+    pub removals: u64,
+    /// Bodies removed.
+    pub bodies: u64,
+    /// Their mass [kg].
+    pub mass: f64,
+    /// The kinetic and strain energy they took away [J].
+    pub energy: f64,
+    /// The step of the first removal.
+    pub first_step: Option<u64>,
+    /// The step of the last removal.
+    pub last_step: Option<u64>,
 }
 
 fn text_hash(text: &str) -> u64 {
@@ -253,6 +272,10 @@ fn columns(s: &Scenario, state: &State) -> Vec<String> {
     for e in ENERGY_TERMS {
         c.push(format!("energy.{e}"));
     }
+    if s.constant_depth.is_some() {
+        c.push("removed.bodies".into());
+        c.push("removed.mass".into());
+    }
     for m in &s.measurements {
         for r in &m.record {
             match r.as_str() {
@@ -268,7 +291,7 @@ fn columns(s: &Scenario, state: &State) -> Vec<String> {
     c
 }
 
-const ENERGY_TERMS: [&str; 9] = [
+const ENERGY_TERMS: [&str; 10] = [
     "boundary",
     "applied",
     "body",
@@ -277,10 +300,11 @@ const ENERGY_TERMS: [&str; 9] = [
     "friction",
     "friction_particle_wall",
     "damping",
+    "removed",
     "residual",
 ];
 
-fn energy_values(state: &State) -> [f64; 9] {
+fn energy_values(state: &State) -> [f64; 10] {
     let e = &state.energy;
     [
         e.boundary_total(),
@@ -291,11 +315,12 @@ fn energy_values(state: &State) -> [f64; 9] {
         e.friction(),
         e.friction_particle_wall,
         e.damping(),
+        e.removed,
         e.residual(),
     ]
 }
 
-fn row(s: &Scenario, state: &State, stage: usize) -> Vec<f64> {
+fn row(s: &Scenario, state: &State, stage: usize, removed: &RemovalLog) -> Vec<f64> {
     let ub = unbalanced_force_ratios(state).mean;
     let mut r = vec![
         state.time,
@@ -326,6 +351,9 @@ fn row(s: &Scenario, state: &State, stage: usize) -> Vec<f64> {
         r.extend([p.force.x, p.force.y, p.moment]);
     }
     r.extend(energy_values(state));
+    if s.constant_depth.is_some() {
+        r.extend([removed.bodies as f64, removed.mass]);
+    }
     for m in &s.measurements {
         let region = build::region(m);
         for q in &m.record {
@@ -724,6 +752,15 @@ fn drive(sess: &Session, cpu: &mut Stepper, p: &mut Progress) -> Result<bool, Cl
         if p.next_frame != u64::MAX {
             chunk = chunk.min(p.next_frame - step);
         }
+        if let Some(cd) = &s.constant_depth {
+            if cd.first_stage(s).is_some_and(|first| first <= p.stage) {
+                let step = cpu.state().expect("uploaded").step;
+                if step.is_multiple_of(cd.every) {
+                    remove_excess(s, cd, cpu, &mut p.removed)?;
+                }
+                chunk = chunk.min(cd.every - step % cd.every);
+            }
+        }
         let side = s.side_friction.as_ref().filter(|sf| {
             sf.from_stage.as_ref().is_none_or(|st| {
                 s.stages.iter().position(|x| &x.name == st).unwrap_or(0) <= p.stage
@@ -748,7 +785,7 @@ fn drive(sess: &Session, cpu: &mut Stepper, p: &mut Progress) -> Result<bool, Cl
             }
         }
         if step >= p.next_record {
-            p.rows.push(row(s, state, p.stage));
+            p.rows.push(row(s, state, p.stage, &p.removed));
             p.next_record = (step / o.record_every + 1) * o.record_every;
             crate::analyse::capture(s, state, p.stage, &mut p.analysis, false);
         }
@@ -777,6 +814,33 @@ fn drive(sess: &Session, cpu: &mut Stepper, p: &mut Progress) -> Result<bool, Cl
     pb.finish_and_clear();
     p.wall_clock_s = clock0 + started.elapsed().as_secs_f64();
     Ok(true)
+}
+
+/// The constant-depth mode: removes the bodies above the level (only touching the backend's
+/// state when there are some, so that a GPU run re-uploads only then).
+fn remove_excess(
+    s: &Scenario,
+    cd: &granular_cli::scenario::ConstantDepthSpec,
+    cpu: &mut Stepper,
+    log: &mut RemovalLog,
+) -> Result<(), CliError> {
+    let rule = cd.rule(s);
+    let state = cpu.state().expect("uploaded");
+    let flags = rule.excess(state);
+    if !flags.contains(&true) {
+        return Ok(());
+    }
+    let state = cpu.state_mut().expect("uploaded");
+    let r = state
+        .remove_bodies(&flags)
+        .map_err(|e| CliError::Run(format!("constant_depth: {e}")))?;
+    log.removals += 1;
+    log.bodies += r.bodies as u64;
+    log.mass += r.mass;
+    log.energy += r.energy;
+    log.first_step.get_or_insert(state.step);
+    log.last_step = Some(state.step);
+    Ok(())
 }
 
 /// Sets the side-panel friction of `[side_friction]` as the bodies' applied loads.
@@ -852,7 +916,7 @@ fn finish(sess: &Session, cpu: &mut Stepper, p: &mut Progress) -> Result<(), Cli
     let state = cpu.state().expect("uploaded").clone();
     // The final row and frame, unless the last record already was at this step.
     if p.rows.last().is_none_or(|r| r[1] != state.step as f64) {
-        p.rows.push(row(s, &state, s.stages.len() - 1));
+        p.rows.push(row(s, &state, s.stages.len() - 1, &p.removed));
     }
     if p.frames.last().is_none_or(|f| f.step != state.step) {
         save_frame(sess, &state, p)?;
@@ -887,8 +951,19 @@ fn finish(sess: &Session, cpu: &mut Stepper, p: &mut Progress) -> Result<(), Cli
             "friction": e.friction(),
             "friction_particle_wall": e.friction_particle_wall,
             "damping": e.damping(),
+            "removed": e.removed,
             "residual": e.residual(),
         },
+        "constant_depth": s.constant_depth.as_ref().map(|cd| serde_json::json!({
+            "level_m": cd.rule(s).level,
+            "every": cd.every,
+            "removals": p.removed.removals,
+            "bodies_removed": p.removed.bodies,
+            "mass_removed_kg": p.removed.mass,
+            "energy_removed_j": p.removed.energy,
+            "first_step": p.removed.first_step,
+            "last_step": p.removed.last_step,
+        })),
         "tools": tool_loads_of(&state).iter().map(|b| serde_json::json!({
             "name": b.name,
             "force": [b.force.x, b.force.y],
@@ -1053,6 +1128,7 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
         finished: false,
         wall_clock_s: 0.0,
         analysis: Vec::new(),
+        removed: RemovalLog::default(),
     };
     let sess = Session {
         s: &s,

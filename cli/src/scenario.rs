@@ -47,6 +47,8 @@ pub struct Scenario {
     pub analysis: Option<AnalysisSpec>,
     /// Friction of the glass side panels on the grains (off unless given).
     pub side_friction: Option<SideFrictionSpec>,
+    /// The constant-depth mode: material rising above the immersed depth is removed.
+    pub constant_depth: Option<ConstantDepthSpec>,
     /// Measurement regions.
     #[serde(default)]
     pub measurements: Vec<MeasurementSpec>,
@@ -602,6 +604,56 @@ pub struct SideFrictionSpec {
     pub update_every: u64,
     /// The first stage with panel friction (default: all stages).
     pub from_stage: Option<String>,
+}
+
+/// `[constant_depth]`: the thesis's constant-depth experiments (Sec. 5.3): every `every` steps
+/// from `from_stage` on, the bodies whose centre of mass rose above `level` are removed
+/// (`rig::constant_depth`); the energy they take away is the ledger's `removed` term.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConstantDepthSpec {
+    /// The blade whose immersed depth is kept (default: the only `[[blades]]` entry); the level
+    /// is its `surface_y` (tip + h) unless `level` is given.
+    pub blade: Option<String>,
+    /// The level above which material is removed [m] (default: the blade's `surface_y`).
+    pub level: Option<f64>,
+    /// Only bodies with centres in `[x_min, x_max]` [m] (default: everywhere).
+    pub x_range: Option<[f64; 2]>,
+    /// Steps between removals (default 500).
+    #[serde(default = "default_removal_every")]
+    pub every: u64,
+    /// The first stage with removal (default: the first stage of type "run").
+    pub from_stage: Option<String>,
+}
+
+fn default_removal_every() -> u64 {
+    500
+}
+
+impl ConstantDepthSpec {
+    /// The removal rule of a checked scenario.
+    pub fn rule(&self, s: &Scenario) -> rig::constant_depth::ConstantDepth {
+        let level = self.level.unwrap_or_else(|| {
+            let blade = match &self.blade {
+                Some(name) => s.blades.iter().find(|b| &b.name == name),
+                None => s.blades.first(),
+            };
+            blade.map_or(f64::NAN, |b| b.surface_y)
+        });
+        rig::constant_depth::ConstantDepth {
+            level,
+            x_min: self.x_range.map(|r| r[0]),
+            x_max: self.x_range.map(|r| r[1]),
+        }
+    }
+
+    /// The index of the first stage with removal (None: no stage of type "run").
+    pub fn first_stage(&self, s: &Scenario) -> Option<usize> {
+        match &self.from_stage {
+            Some(name) => s.stages.iter().position(|x| &x.name == name),
+            None => s.stages.iter().position(|x| x.kind == "run"),
+        }
+    }
 }
 
 fn default_side_solid_fraction() -> f64 {
@@ -1737,6 +1789,9 @@ pub fn validate(s: &Scenario) -> Result<(), Invalid> {
             }
         }
     }
+    if let Some(c) = &s.constant_depth {
+        constant_depth(s, c)?;
+    }
     if let Some(c) = &s.compare {
         let p = root("compare");
         match &c.blade {
@@ -1888,6 +1943,50 @@ fn analysis(s: &Scenario, a: &AnalysisSpec) -> Result<(), Invalid> {
     )?;
     finite(p.k("bearing_friction"), t.bearing_friction)?;
     one_of(p.k("method"), &t.method, &["first", "second"])
+}
+
+fn constant_depth(s: &Scenario, c: &ConstantDepthSpec) -> Result<(), Invalid> {
+    let p = root("constant_depth");
+    match (&c.blade, c.level) {
+        (Some(b), _) if !s.blades.iter().any(|x| &x.name == b) => {
+            return bad(
+                p.k("blade"),
+                format!("blade \"{b}\" is not defined in [[blades]]"),
+            );
+        }
+        (None, None) if s.blades.len() != 1 => {
+            return bad(
+                p,
+                format!(
+                    "missing: level = Y [m] or blade = \"NAME\" ({} [[blades]] entries: the level defaults to the only blade's surface_y)",
+                    s.blades.len()
+                ),
+            );
+        }
+        (_, Some(level)) => finite(p.k("level"), level)?,
+        _ => {}
+    }
+    if let Some([lo, hi]) = c.x_range {
+        if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+            return bad(
+                p.k("x_range"),
+                format!("[{lo}, {hi}] is invalid: expected [x_min, x_max] with x_min < x_max [m]"),
+            );
+        }
+    }
+    if c.every == 0 {
+        return bad(p.k("every"), "0 is invalid: expected at least 1 step");
+    }
+    if c.first_stage(s).is_none() {
+        return bad(
+            p.k("from_stage"),
+            match &c.from_stage {
+                Some(st) => format!("stage \"{st}\" is not defined in [[stages]]"),
+                None => "missing: no stage of type \"run\" to start from; name one".into(),
+            },
+        );
+    }
+    Ok(())
 }
 
 fn side_friction(f: &SideFrictionSpec) -> Result<(), Invalid> {

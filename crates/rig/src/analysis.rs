@@ -48,6 +48,8 @@ pub struct EnergyShares {
     pub friction_particle_wall: Real,
     /// Damping work / Ew.
     pub damping: Real,
+    /// Energy carried away by removed bodies / Ew (the constant-depth mode).
+    pub removed: Real,
     /// Ledger residual / Ew.
     pub residual: Real,
     /// Initial strain + kinetic energy / Ew.
@@ -67,6 +69,7 @@ impl EnergyShares {
             friction_particle_particle: e.friction_particle_particle / w,
             friction_particle_wall: e.friction_particle_wall / w,
             damping: e.damping() / w,
+            removed: e.removed / w,
             residual: e.residual() / w,
             initial: e.initial / w,
         })
@@ -93,6 +96,8 @@ pub struct EnergyTotals {
     pub friction_particle_wall: Real,
     /// Damping work.
     pub damping: Real,
+    /// Energy carried away by removed bodies (the constant-depth mode).
+    pub removed: Real,
     /// Ledger residual.
     pub residual: Real,
 }
@@ -100,7 +105,7 @@ pub struct EnergyTotals {
 /// Where the work done between two moments went, as fractions of the input work: the boundary
 /// work plus the applied loads' work (`applied` <= 0: the side panels take energy out, which is
 /// why it is counted with the input). The shares body + strain + kinetic + friction + damping +
-/// residual sum to 1 for a ledger with `residual = boundary + applied + initial - (the rest)`.
+/// removed + residual sum to 1 for a ledger with `residual = boundary + applied + initial - (the rest)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EnergyRatios {
     /// Boundary work done in the interval [J] (the tool's draft energy for a single tool).
@@ -123,6 +128,8 @@ pub struct EnergyRatios {
     pub wall_share_of_friction: Real,
     /// Damping / W.
     pub damping: Real,
+    /// Energy carried away by removed bodies / W.
+    pub removed: Real,
     /// Residual / W.
     pub residual: Real,
 }
@@ -130,7 +137,13 @@ pub struct EnergyRatios {
 impl EnergyRatios {
     /// Sum of the shares that close the ledger (1 up to rounding).
     pub fn sum(&self) -> Real {
-        self.body + self.strain + self.kinetic + self.friction + self.damping + self.residual
+        self.body
+            + self.strain
+            + self.kinetic
+            + self.friction
+            + self.damping
+            + self.removed
+            + self.residual
     }
 }
 
@@ -153,6 +166,7 @@ pub fn energy_ratios(start: &EnergyTotals, end: &EnergyTotals) -> Option<EnergyR
         friction_particle_wall: fpw / w,
         wall_share_of_friction: if friction != 0.0 { fpw / friction } else { 0.0 },
         damping: d(|e| e.damping) / w,
+        removed: d(|e| e.removed) / w,
         residual: d(|e| e.residual) / w,
     })
 }
@@ -611,6 +625,7 @@ mod tests {
             initial: 0.0,
             started: true,
             applied: 0.0,
+            removed: 0.0,
         };
         let s = EnergyShares::of(&e).unwrap();
         assert_eq!(s.boundary, 100.0);
@@ -676,10 +691,12 @@ mod tests {
             friction: 10.0,
             friction_particle_wall: 1.0,
             damping: 28.0,
+            removed: 0.2,
             residual: 0.49,
         };
         // 100 J of boundary work and -10 J by the panels in the interval: W = 90 J, of which
-        // 20 body, -1 strain, 0 kinetic, 45 friction (3 at the walls), 25.9 damping, 0.1 residual.
+        // 20 body, -1 strain, 0 kinetic, 45 friction (3 at the walls), 25 damping, 0.9 removed,
+        // 0.1 residual.
         let end = EnergyTotals {
             boundary: 100.5,
             applied: -10.0,
@@ -688,7 +705,8 @@ mod tests {
             kinetic: 0.01,
             friction: 55.0,
             friction_particle_wall: 4.0,
-            damping: 53.9,
+            damping: 53.0,
+            removed: 1.1,
             residual: 0.59,
         };
         let r = energy_ratios(&start, &end).unwrap();
@@ -698,7 +716,8 @@ mod tests {
         assert!((r.strain + 1.0 / 90.0).abs() < 1e-12);
         assert!((r.friction - 0.5).abs() < 1e-12);
         assert!((r.wall_share_of_friction - 3.0 / 45.0).abs() < 1e-12);
-        assert!((r.damping - 25.9 / 90.0).abs() < 1e-12);
+        assert!((r.damping - 25.0 / 90.0).abs() < 1e-12);
+        assert!((r.removed - 0.9 / 90.0).abs() < 1e-12);
         assert!((r.sum() - 1.0).abs() < 1e-12, "{}", r.sum());
         assert!(energy_ratios(&start, &start).is_none());
     }

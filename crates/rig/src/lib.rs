@@ -8,6 +8,8 @@
 //! * [`transducer`]: virtual strain-gauge force transducers (Sec. 3.4, Eqs. 3.1-3.29): Wheatstone
 //!   bridges, dead-weight calibration, reconstruction of Fn, Fs, M, the application height on the
 //!   blade and the application point on the bucket, gauge noise and the amplifier's low-pass;
+//! * [`constant_depth`]: the constant-depth mode (the material rising above the immersed depth
+//!   is removed, as in the thesis's special experiments);
 //! * [`side_friction`]: the glass-panel friction model (Janssen-type lateral pressure), as forces
 //!   to apply as external loads;
 //! * [`analysis`]: the analyses of Ch. 5 and 6 (draft energy, energy shares, application point,
@@ -47,6 +49,7 @@
 #![warn(missing_docs)]
 
 pub mod analysis;
+pub mod constant_depth;
 pub mod error;
 pub mod fields;
 pub mod geometry;
