@@ -10,6 +10,8 @@
 //! * side-panel friction from the cut stage on: the settle is bitwise the same, the panels take
 //!   work out of the material (applied work < 0) of the size of the Janssen estimate.
 //! * a bucket run: BVR, fill, application point, transducer; `granular compare` beside App. G.
+//! * the constant-depth mode (`[constant_depth]`): the heap is removed, the draft levels off
+//!   while the heaped one keeps rising, and the ledger closes with `energy.removed`.
 
 #[path = "cli_common.rs"]
 mod common;
@@ -356,4 +358,131 @@ fn bucket_run_analyses_and_compares_with_app_g() {
     let o = run(&["compare", out.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
     assert!(text(&o).contains("friction_bucket_material"));
+}
+
+/// The mean of `blade.fx` over blade displacements in (lo, hi] [m] of a run's series.
+fn mean_draft(run: &Path, lo: f64, hi: f64) -> f64 {
+    let series = run.join("series.csv");
+    let (dx, fx) = (column(&series, "blade.dx"), column(&series, "blade.fx"));
+    let v: Vec<f64> = dx
+        .iter()
+        .zip(&fx)
+        .filter(|(d, _)| **d > lo && **d <= hi)
+        .map(|(_, f)| *f)
+        .collect();
+    assert!(
+        v.len() >= 10,
+        "{}: {} rows in ({lo}, {hi}]",
+        run.display(),
+        v.len()
+    );
+    v.iter().sum::<f64>() / v.len() as f64
+}
+
+/// The constant-depth mode (the thesis's Sec. 5.3 special experiments): with the material rising
+/// above h removed, the draft levels off once the compression stage is over, while with the heap
+/// it keeps rising; the ledger still closes with the removed energy booked.
+#[test]
+fn constant_depth_removes_the_heap_and_the_draft_levels_off() {
+    let dir = scratch("constant_depth");
+    let src = std::fs::read_to_string(root().join("tests/good/analysis_blade.toml")).unwrap();
+    let file = dir.join("constant_depth.toml");
+    std::fs::write(
+        &file,
+        src.replace("[output]", "[constant_depth]\nevery = 100\n\n[output]"),
+    )
+    .unwrap();
+    let (plain, kept) = (dir.join("plain"), dir.join("kept"));
+    run_scenario("tests/good/analysis_blade.toml", &plain);
+    run_scenario(file.to_str().unwrap(), &kept);
+
+    let s = json(&kept.join("summary.json"));
+    let cd = &s["constant_depth"];
+    assert_eq!(cd["level_m"].as_f64(), Some(0.07), "the blade's surface_y");
+    assert!(cd["removals"].as_u64().unwrap() >= 10, "{cd}");
+    assert!(cd["bodies_removed"].as_u64().unwrap() >= 20, "{cd}");
+    assert_eq!(
+        s["particles"].as_u64().unwrap() + cd["bodies_removed"].as_u64().unwrap(),
+        json(&plain.join("summary.json"))["particles"]
+            .as_u64()
+            .unwrap()
+    );
+    // Measured: with the heap 25.9 N over 10-20 mm and 40.3 N over 25-35 mm (x 1.55); constant
+    // depth 24.3 N and 25.4 N (x 1.05), 0.63 of the heaped draft at the end.
+    let (plain_mid, plain_end) = (
+        mean_draft(&plain, 0.01, 0.02),
+        mean_draft(&plain, 0.025, 0.035),
+    );
+    let (kept_mid, kept_end) = (
+        mean_draft(&kept, 0.01, 0.02),
+        mean_draft(&kept, 0.025, 0.035),
+    );
+    assert!(
+        plain_end > 1.3 * plain_mid,
+        "the heap grows: {plain_mid} -> {plain_end} N"
+    );
+    assert!(
+        (kept_end / kept_mid - 1.0).abs() < 0.2,
+        "constant depth levels off: {kept_mid} -> {kept_end} N"
+    );
+    assert!(kept_end < 0.8 * plain_end, "{kept_end} vs {plain_end} N");
+    // The ledger over the cut, with the removed energy on the books.
+    let series = kept.join("series.csv");
+    let (dx, boundary, removed, residual) = (
+        column(&series, "blade.dx"),
+        column(&series, "energy.boundary"),
+        column(&series, "energy.removed"),
+        column(&series, "energy.residual"),
+    );
+    let k0 = dx.iter().position(|d| *d > 0.0).unwrap() - 1;
+    let last = dx.len() - 1;
+    let w = boundary[last] - boundary[k0];
+    let closure = (residual[last] - residual[k0]).abs() / w;
+    assert!(
+        removed[last] > 0.0 && closure < 2e-3,
+        "residual {closure:e} of the cut's work"
+    );
+    // The displacement fields match the grains of the two samples by id; psi is not defined.
+    assert!(kept.join("analysis/pdr.csv").exists());
+    let skipped = s["analysis"]["skipped"].to_string();
+    assert!(skipped.contains("compressibility"), "{skipped}");
+}
+
+/// A stage's `strike_off` levels the bed: the grains with centres above the height are removed
+/// at the stage start, and the bed the blade then meets has its surface there (the measured
+/// immersed depth of the analysis follows it).
+#[test]
+fn strike_off_levels_the_bed_to_the_given_height() {
+    let dir = scratch("strike_off");
+    let level = 0.062;
+    let text = with_table("tests/good/analysis_blade.toml", "", 200).replace(
+        "[[stages]]\nname = \"cut\"",
+        &format!(
+            "[[stages]]\nname = \"level\"\ntype = \"settle\"\nstrike_off = {level}\nmin_steps = 2000\nratio = 0.01\ncheck_every = 500\nmax_steps = 10000\n\n[[stages]]\nname = \"cut\""
+        ),
+    );
+    let file = dir.join("strike_off.toml");
+    std::fs::write(&file, text).unwrap();
+    let out = dir.join("run");
+    run_scenario(file.to_str().unwrap(), &out);
+    let s = json(&out.join("summary.json"));
+    let stage = s["stages"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|x| x["name"] == "level")
+        .unwrap();
+    let struck = stage["struck_off"].as_u64().unwrap();
+    // The bed settles at about 0.070 m (the fixture's surface): a layer of ~2 grain diameters.
+    assert!(struck > 50, "{stage}");
+    let d = &s["analysis"]["immersed_depth"];
+    let surface = d["bed_surface_m"].as_f64().unwrap();
+    // The profile is the top of the highest grain per 3 mm bin; the centres left are below the
+    // level and the loosened top settles again: measured 2.4 mm (0.7 grain diameters) below the
+    // level. Within one diameter (4 mm) of it.
+    assert!(
+        (surface - level).abs() < 0.004,
+        "surface {surface} vs strike-off level {level}"
+    );
+    assert!((d["measured_m"].as_f64().unwrap() - (surface - 0.03)).abs() < 1e-12);
 }

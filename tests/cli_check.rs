@@ -23,19 +23,28 @@ fn good_fixtures_and_shipped_scenarios_pass_check() {
     files.extend(toml_files("scenarios/verification"));
     let thesis = toml_files("scenarios/thesis");
     assert!(
-        thesis.len() >= 60,
+        thesis.len() >= 120,
         "scenarios/thesis: {} files",
         thesis.len()
     );
     files.extend(thesis);
     assert!(files.len() >= 6, "fixtures missing: {files:?}");
-    for f in files {
-        let o = run(&["check", "--no-timing", f.to_str().unwrap()]);
-        let t = text(&o);
-        assert_eq!(o.status.code(), Some(0), "{}: {t}", f.display());
-        assert!(t.contains(": ok (format version 1)"), "{t}");
-        assert!(t.contains("time step:") && t.contains("particles:"), "{t}");
-    }
+    // One check builds the whole bed (1-2 s for a thesis case): spread them over the cores.
+    let workers = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let per_worker = files.len().div_ceil(workers);
+    std::thread::scope(|scope| {
+        for part in files.chunks(per_worker) {
+            scope.spawn(move || {
+                for f in part {
+                    let o = run(&["check", "--no-timing", f.to_str().unwrap()]);
+                    let t = text(&o);
+                    assert_eq!(o.status.code(), Some(0), "{}: {t}", f.display());
+                    assert!(t.contains(": ok (format version 1)"), "{t}");
+                    assert!(t.contains("time step:") && t.contains("particles:"), "{t}");
+                }
+            });
+        }
+    });
 }
 
 #[test]
@@ -230,8 +239,9 @@ fn readme_annotated_example_passes_check() {
 }
 
 /// scenarios/thesis holds the whole run matrix: blades alpha 60/70/80/90 x h 100..350 mm in corn
-/// and wheat, buckets beta 0/10/20 x Wb 49.1/93.2/138.3/202.1 N; each blade run carries the
-/// Table 4.1 comparison parameters and each bucket run its Wb and tilt.
+/// and wheat, with the heap (10 mm/s) and at constant depth (0.5 mm/s, Sec. 5.3), buckets beta
+/// 0/10/20 x Wb 49.1/93.2/138.3/202.1 N in corn and wheat; each blade run carries the Table 4.1
+/// comparison parameters and each bucket run its Wb and tilt.
 #[test]
 fn thesis_run_matrix_is_shipped() {
     let dir = root().join("scenarios/thesis");
@@ -240,8 +250,11 @@ fn thesis_run_matrix_is_shipped() {
         ("wheat", "23", "15.8", "703"),
     ] {
         for a in [60, 70, 80, 90] {
-            for h in [100, 150, 200, 250, 300, 350] {
-                let f = dir.join(format!("blade_{m}_a{a}_h{h}.toml"));
+            for (h, suffix) in [100, 150, 200, 250, 300, 350]
+                .into_iter()
+                .flat_map(|h| [(h, ""), (h, "_constant_depth")])
+            {
+                let f = dir.join(format!("blade_{m}_a{a}_h{h}{suffix}.toml"));
                 let s = std::fs::read_to_string(&f)
                     .unwrap_or_else(|_| panic!("{} missing", f.display()));
                 for want in [
@@ -250,16 +263,34 @@ fn thesis_run_matrix_is_shipped() {
                     format!("phi_deg = {phi}"),
                     format!("delta_deg = {delta}"),
                     format!("bulk_density = {rho}"),
-                    "velocity = [0.01, 0.0, 0.0]".to_string(),
                 ] {
                     assert!(s.contains(&want), "{}: lacks {want}", f.display());
                 }
+                let (speed, cut) = if suffix.is_empty() {
+                    ("0.01", "duration = 40.0")
+                } else {
+                    ("0.0005", "duration = 500.0")
+                };
+                assert!(
+                    s.contains(&format!("velocity = [{speed}, 0.0, 0.0]")) && s.contains(cut),
+                    "{}: {speed} m/s, {cut}",
+                    f.display()
+                );
+                assert_eq!(
+                    s.contains("[constant_depth]"),
+                    !suffix.is_empty(),
+                    "{}",
+                    f.display()
+                );
             }
         }
     }
-    for b in [0, 10, 20] {
+    for (m, b) in ["corn", "wheat"]
+        .into_iter()
+        .flat_map(|m| [0, 10, 20].map(|b| (m, b)))
+    {
         for w in ["49.1", "93.2", "138.3", "202.1"] {
-            let f = dir.join(format!("bucket_corn_b{b}_w{}.toml", w.replace('.', "p")));
+            let f = dir.join(format!("bucket_{m}_b{b}_w{}.toml", w.replace('.', "p")));
             let s =
                 std::fs::read_to_string(&f).unwrap_or_else(|_| panic!("{} missing", f.display()));
             assert!(

@@ -97,10 +97,15 @@ fn checkpoint_restart_equals_an_uninterrupted_run() {
 
 #[test]
 fn a_corrupt_checkpoint_is_an_error_not_a_panic() {
-    let err = checkpoint::from_bytes(b"GRNCKPT1garbage")
+    let err = checkpoint::from_bytes(b"GRNCKPT2garbage")
         .unwrap_err()
         .to_string();
     assert!(err.contains("corrupt checkpoint"), "{err}");
+    // A checkpoint of the format before the ledger's `removed` term.
+    let err = checkpoint::from_bytes(b"GRNCKPT1garbage")
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("format 1") && err.contains("rerun"), "{err}");
     let err = checkpoint::from_bytes(b"hello").unwrap_err().to_string();
     assert!(err.contains("not a granular checkpoint"), "{err}");
 }

@@ -138,7 +138,12 @@ fn common_grains(a: &Frame, b: &Frame) -> Result<(Grains, Grains), String> {
         }
         return Ok((g0, g1));
     }
-    let ids = |f: &Frame| f.body_id.iter().copied().collect::<std::collections::HashSet<u64>>();
+    let ids = |f: &Frame| {
+        f.body_id
+            .iter()
+            .copied()
+            .collect::<std::collections::HashSet<u64>>()
+    };
     let (ids_a, ids_b) = (ids(a), ids(b));
     let keep = |f: &Frame, other: &std::collections::HashSet<u64>| {
         let (mut pos, mut radius, mut body) = (Vec::new(), Vec::new(), Vec::new());
@@ -307,6 +312,7 @@ pub fn write_all(dir: &Path, inp: &Inputs) -> Result<Option<Value>, String> {
                 transducer(&mut c, &r, Some(&g), None, &rows, &time, &dx, &fx, &fy, &m)?,
             );
             out.insert("compressibility".into(), psi(&mut c, b, &g)?);
+            out.insert("immersed_depth".into(), immersed_depth(&mut c, &g)?);
         }
         _ => {
             let b = inp.s.buckets.iter().find(|b| &b.name == t).unwrap();
@@ -867,6 +873,42 @@ fn transducer(
     }))
 }
 
+/// The bed surface ahead of the blade before it moved (the mean of the surface profile from the
+/// face to the far end of the bed) and the immersed depth it gives, beside the nominal h: the
+/// theories are evaluated at h, so a bed that settled off its nominal surface shows here.
+fn immersed_depth(c: &mut Ctx, g: &rig::geometry::BladeGeometry) -> Result<Value, String> {
+    let Some(start) = c.snap("start") else {
+        c.skipped
+            .push("immersed depth: no sample before the blade moved".into());
+        return Ok(Value::Null);
+    };
+    let before = grains_of(&start.frame)?;
+    let x0 = g.tip.x + (g.depth * g.alpha.cos() / g.alpha.sin()).max(0.0);
+    let x1 = before
+        .pos
+        .iter()
+        .zip(&before.radius)
+        .map(|(p, r)| p.x + r)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let bins = c.inp.s.analysis.as_ref().map_or(100, |a| a.surface_bins);
+    let Some(surface) = (x1 > x0)
+        .then(|| ra::mean_height(&ra::surface_profile_of(&before, x0, x1, bins)))
+        .flatten()
+    else {
+        c.skipped
+            .push("immersed depth: no bed in front of the blade".into());
+        return Ok(Value::Null);
+    };
+    let measured = surface - g.tip.y;
+    Ok(json!({
+        "bed_surface_m": surface,
+        "nominal_surface_m": g.tip.y + g.depth,
+        "measured_m": measured,
+        "nominal_h_m": g.depth,
+        "measured_over_nominal": measured / g.depth,
+    }))
+}
+
 fn psi(
     c: &mut Ctx,
     b: &scenario::BladeSection,
@@ -1259,7 +1301,9 @@ fn particle_fields(c: &mut Ctx, r: &Resolved, tool_body: usize) -> Result<Value,
             (tip, tip.x, None)
         }
     };
-    let top = bnds.3;
+    // A blade's rupture line runs from the tip to the undisturbed surface (tip + h): the heap
+    // above it is not part of it.
+    let top = depth.map_or(bnds.3, |h| edge.y + h);
     let search = fields::RuptureSearch {
         threshold: r.spec.rupture_threshold,
         min_y: edge.y,
@@ -1268,6 +1312,7 @@ fn particle_fields(c: &mut Ctx, r: &Resolved, tool_body: usize) -> Result<Value,
         bands: r.spec.rupture_bands,
         min_neighbours: r.spec.rupture_min_neighbours,
         neighbour_radius: 4.0 * g0.radius.iter().copied().fold(0.0, f64::max),
+        front_quantile: r.spec.rupture_front_quantile,
     };
     let line = fields::rupture_line(&g0, &p0, &p1, &search).map_err(|e| e.to_string())?;
     let zone = fields::moving_zone_boundary(
@@ -1375,6 +1420,8 @@ fn particle_fields(c: &mut Ctx, r: &Resolved, tool_body: usize) -> Result<Value,
         json!({
             "threshold": r.spec.rupture_threshold,
             "min_neighbours": r.spec.rupture_min_neighbours,
+            "front_quantile": r.spec.rupture_front_quantile,
+            "y_range_m": [search.y_range.0, search.y_range.1],
             "marked_pairs": line.marked.len(),
             "front_points": line.front.len(),
             "angle_deg": line.fit.map(|f| f.angle_deg),

@@ -93,6 +93,8 @@ pub struct StageLog {
     pub ratio: Option<f64>,
     /// Settle stages: whether the ratio was reached (else max_steps ended it).
     pub converged: Option<bool>,
+    /// Bodies removed by the stage's `strike_off` at its start.
+    pub struck_off: Option<usize>,
 }
 
 /// The run's progress, checkpointed with the state.
@@ -491,6 +493,10 @@ pub fn check(args: &CheckArgs) -> Result<(), CliError> {
         };
         lo += a;
         hi += b;
+        let what = match st.strike_off {
+            Some(y) => format!("strike off the bodies above y = {y} m, then {what}"),
+            None => what,
+        };
         let motions: Vec<String> = st
             .motion
             .iter()
@@ -695,6 +701,28 @@ fn drive(sess: &Session, cpu: &mut Stepper, p: &mut Progress) -> Result<bool, Cl
         if !p.stage_started {
             let state = cpu.state_mut().expect("uploaded");
             apply_stage_motions(s, p.stage, state)?;
+            let struck_off = match s.stages[p.stage].strike_off {
+                Some(level) => {
+                    let above: Vec<bool> = state
+                        .particles
+                        .bodies
+                        .pos
+                        .iter()
+                        .map(|x| x.y > level)
+                        .collect();
+                    let r = state.remove_bodies(&above).map_err(|e| {
+                        CliError::Run(format!("stages.{}.strike_off: {e}", s.stages[p.stage].name))
+                    })?;
+                    if !sess.quiet {
+                        eprintln!(
+                            "stage {}: struck off {} bodies ({:.3} kg) above y = {level} m",
+                            s.stages[p.stage].name, r.bodies, r.mass
+                        );
+                    }
+                    Some(r.bodies)
+                }
+                None => None,
+            };
             p.stages.push(StageLog {
                 name: s.stages[p.stage].name.clone(),
                 kind: s.stages[p.stage].kind.clone(),
@@ -704,6 +732,7 @@ fn drive(sess: &Session, cpu: &mut Stepper, p: &mut Progress) -> Result<bool, Cl
                 end_time: state.time,
                 ratio: None,
                 converged: None,
+                struck_off,
             });
             p.stage_started = true;
             p.last_ratio = None;

@@ -504,6 +504,9 @@ pub struct AnalysisSpec {
     /// Marked pairs count for the front only with at least this many other marked pairs within
     /// four grain radii (0: all).
     pub rupture_min_neighbours: usize,
+    /// The front in each band is the marked point at this quantile of the band's x values (1:
+    /// the farthest; 0.9 leaves out the stray tenth ahead of a diffuse zone).
+    pub rupture_front_quantile: f64,
     /// The second rupture line: the boundary of the zone with a displacement ratio of at least
     /// this (0.25).
     pub moving_zone_pdr: f64,
@@ -537,6 +540,7 @@ impl Default for AnalysisSpec {
             rupture_threshold: 0.02,
             rupture_bands: 20,
             rupture_min_neighbours: 2,
+            rupture_front_quantile: 0.9,
             moving_zone_pdr: 0.25,
             velocity_cells: [40, 20],
             tracer_every: 1,
@@ -711,6 +715,9 @@ pub struct StageSpec {
     /// Settle: steps before the ratio may end the stage (rained grains must fall first: in free
     /// fall, impacts make the mean ratio small long before the bed is at rest).
     pub min_steps: Option<u64>,
+    /// Strike the bed off at this height [m] at the start of the stage: the bodies whose centre
+    /// of mass lies above it are removed, as the rig's box is levelled to the fill height D.
+    pub strike_off: Option<f64>,
     /// Wall motions set at the start of the stage.
     #[serde(default)]
     pub motion: Vec<MotionSpec>,
@@ -1702,6 +1709,9 @@ pub fn validate(s: &Scenario) -> Result<(), Invalid> {
                 }
             }
         }
+        if let Some(y) = st.strike_off {
+            finite(p.k("strike_off"), y)?;
+        }
         for (k, m) in st.motion.iter().enumerate() {
             let p = p.k("motion").i(k);
             if let Some(k) = tool_kind(s, &m.wall) {
@@ -1889,6 +1899,15 @@ fn analysis(s: &Scenario, a: &AnalysisSpec) -> Result<(), Invalid> {
             format!(
                 "{} is invalid: expected 0 < rupture_threshold < 1 (0.02: the 2 % rule)",
                 a.rupture_threshold
+            ),
+        );
+    }
+    if !(a.rupture_front_quantile > 0.0 && a.rupture_front_quantile <= 1.0) {
+        return bad(
+            p.k("rupture_front_quantile"),
+            format!(
+                "{} is invalid: expected 0 < rupture_front_quantile <= 1 (1: the farthest marked point of each band)",
+                a.rupture_front_quantile
             ),
         );
     }

@@ -2,9 +2,12 @@
 """Writes the thesis's run matrix as scenario files (run from anywhere: python3 generate.py).
 
 Blade runs (Ch. 5): alpha = 60, 70, 80, 90 deg x h = 100, 150, ..., 350 mm, in corn and wheat,
-trolley at 10 mm/s, 400 mm of travel. Bucket runs (Ch. 6): corn, beta = 0, 10, 20 deg x
-Wb = 49.1, 93.2, 138.3, 202.1 N, 800 mm of drag at 10 mm/s. Materials: Table 4.1 (see
-scenarios/corn_bed.toml for the corn set-up). Edit this script, not the generated files.
+trolley at 10 mm/s, 400 mm of travel; and the same matrix as the constant-depth runs of
+Sec. 5.3 (the material rising above h removed, 0.5 mm/s, 250 mm of travel: the thesis compares
+the draft between 150 and 250 mm with the theories). Bucket runs (Ch. 6): corn and wheat,
+beta = 0, 10, 20 deg x Wb = 49.1, 93.2, 138.3, 202.1 N, 800 mm of drag at 10 mm/s. Materials:
+Table 4.1 (see scenarios/corn_bed.toml for the corn set-up). Edit this script, not the
+generated files.
 """
 import math
 import os
@@ -36,9 +39,16 @@ MATERIALS = {
 LENGTH = 2.2          # rig box inside length [m]
 BOX_HEIGHT = 1.2      # taller than the rig's 820 mm: the loose rained layer needs the room
 SURFACE = 0.55        # nominal free surface [m]: the blade's bottom edge >= 150 mm above the floor
-RAIN_FRACTION = 0.45  # solid fraction of the rained layer (settles to about 0.83)
-RAIN_TOP = 0.003 + SURFACE * 0.83 / RAIN_FRACTION
+RAIN_FRACTION = 0.45  # solid fraction of the rained layer
+# The rained layer settles to 0.505 of its height (measured: corn in the 1.3 m box, rained to
+# 1.017 m, settled to 0.515 m). The blades' beds are rained to settle about 30 mm above the
+# surface and then struck off level at it (the "level" stage), so that the immersed depth is h.
+SETTLED_OVER_RAINED = 0.505
+OVERFILL = 0.03
+RAIN_TOP = 0.003 + (SURFACE + OVERFILL) / SETTLED_OVER_RAINED
+BUCKET_RAIN_TOP_FACTOR = 0.83 / RAIN_FRACTION  # the buckets' beds: rained as before
 SPEED = 0.01          # trolley [m/s]
+CONSTANT_DEPTH_SPEED = 0.0005  # the constant-depth runs' blade speed [m/s] (Sec. 5.3)
 BLADE_H = 0.5         # blade height H [m] (not given in the thesis)
 BLADE_T = 0.01        # plate thickness [m]
 TIP_X = 0.3
@@ -118,17 +128,37 @@ check_every = 1000
 max_steps = 600000
 '''
 
+LEVEL = f'''
+[[stages]]
+name = "level"
+type = "settle"
+strike_off = {SURFACE}               # grains with centres above the surface D are removed
+min_steps = 5000
+ratio = 1e-4
+check_every = 1000
+max_steps = 200000
+'''
 
-def blade(material, alpha, h):
+
+def blade(material, alpha, h, constant_depth=False):
+    speed, travel = (CONSTANT_DEPTH_SPEED, 0.25) if constant_depth else (SPEED, 0.4)
     a = math.radians(alpha)
     tip_y = SURFACE - h
     # The blade's outline: the tip, H up the face, t behind it.
     back_x = TIP_X - BLADE_T * math.sin(a) - BLADE_H * math.cos(a)
     bottom = tip_y - BLADE_T * math.cos(a)
     m = MATERIALS[material]
-    desc = (f"flat blade alpha {alpha} deg, h {int(round(h * 1000))} mm in {material} at "
-            f"{SPEED * 1000:.0f} mm/s for 400 mm (Ch. 5)")
-    t = head(f"blade {material} alpha {alpha} h {int(round(h * 1000))} mm", desc, material)
+    mm = int(round(h * 1000))
+    if constant_depth:
+        desc = (f"flat blade alpha {alpha} deg at the constant depth h {mm} mm (the material "
+                f"rising above h removed) in {material} at {speed * 1000:.1f} mm/s for 250 mm "
+                f"(Sec. 5.3)")
+        title = f"blade {material} alpha {alpha} h {mm} mm constant depth"
+    else:
+        desc = (f"flat blade alpha {alpha} deg, h {mm} mm in {material} at "
+                f"{speed * 1000:.0f} mm/s for 400 mm (Ch. 5)")
+        title = f"blade {material} alpha {alpha} h {mm} mm"
+    t = head(title, desc, material)
     t += f'''
 [[blades]]
 name = "blade"
@@ -150,15 +180,25 @@ surface_y = {SURFACE}                # nominal fill height D
     if TIP_X - back_x > 0.05 and RAIN_TOP - top > 0.05:
         t += rain(material, (back_x - 0.002, top + 0.002), (TIP_X + 0.002, RAIN_TOP))
     t += SETTLE
+    t += LEVEL
     t += f'''
 [[stages]]
 name = "cut"
 type = "run"
-duration = {0.4 / SPEED}                  # 400 mm at {SPEED * 1000:.0f} mm/s
+duration = {travel / speed}                  # {travel * 1000:.0f} mm at {speed * 1000:g} mm/s
   [[stages.motion]]
   wall = "blade"
-  velocity = [{SPEED}, 0.0, 0.0]
-
+  velocity = [{speed}, 0.0, 0.0]
+'''
+    if constant_depth:
+        t += '''
+# The material rising above h (centres above surface_y) is removed every 5000 steps
+# (0.17 mm of travel at 0.5 mm/s) from the cut on (rig::constant_depth).
+[constant_depth]
+every = 5000
+'''
+    frame_every = 500000 if constant_depth else 50000
+    t += f'''
 [compare]
 phi_deg = {m["phi"]}                  # Table 4.1, experiment
 delta_deg = {m["steel"]}
@@ -167,18 +207,17 @@ window = [0.15, 0.25]                # the thesis compares 150-250 mm of travel 
 
 [output]
 record_every = 1000
-frame_every = 50000
+frame_every = {frame_every}
 checkpoint_every = 20000
 tools = ["blade"]
 '''
     return t
 
 
-def bucket(beta, wb):
-    material = "corn"
+def bucket(material, beta, wb):
     surface = 0.35
     ri, t, l, hh, lt, at = 0.06, 0.006, 0.22, 0.22, 0.042, math.radians(40)
-    rain_top = 0.003 + surface * 0.83 / RAIN_FRACTION
+    rain_top = 0.003 + surface * BUCKET_RAIN_TOP_FACTOR
     # The tooth tip starts just above the loose rained layer, so the column under the bucket is
     # as full as everywhere else; the bucket falls with the grains and its weight lowers it onto
     # the settling bed (the free arm), where the drag starts.
@@ -186,9 +225,9 @@ def bucket(beta, wb):
     cx = 0.15
     lo_x, hi_x = cx - ri - t, cx + (l - ri) + lt * math.cos(at)
     low_y = cy - ri - lt * math.sin(at)
-    desc = (f"bucket of Table G.1 on the free vertical arm, Wb {wb} N, rig tilt {beta} deg, in corn, "
+    desc = (f"bucket of Table G.1 on the free vertical arm, Wb {wb} N, rig tilt {beta} deg, in {material}, "
             f"dragged 800 mm at {SPEED * 1000:.0f} mm/s (Ch. 6)")
-    s = head(f"bucket corn beta {beta} Wb {wb} N", desc, material, tilt=float(beta))
+    s = head(f"bucket {material} beta {beta} Wb {wb} N", desc, material, tilt=float(beta))
     s += f'''
 [[buckets]]
 name = "bucket"
@@ -229,12 +268,20 @@ def main():
                 with open(os.path.join(HERE, name), "w") as f:
                     f.write(blade(material, alpha, h))
                 n += 1
-    for beta in (0, 10, 20):
-        for wb in (49.1, 93.2, 138.3, 202.1):
-            name = f"bucket_corn_b{beta}_w{str(wb).replace('.', 'p')}.toml"
-            with open(os.path.join(HERE, name), "w") as f:
-                f.write(bucket(beta, wb))
-            n += 1
+    for material in ("corn", "wheat"):
+        for alpha in (60, 70, 80, 90):
+            for h in (0.10, 0.15, 0.20, 0.25, 0.30, 0.35):
+                name = f"blade_{material}_a{alpha}_h{int(round(h * 1000))}_constant_depth.toml"
+                with open(os.path.join(HERE, name), "w") as f:
+                    f.write(blade(material, alpha, h, constant_depth=True))
+                n += 1
+    for material in ("corn", "wheat"):
+        for beta in (0, 10, 20):
+            for wb in (49.1, 93.2, 138.3, 202.1):
+                name = f"bucket_{material}_b{beta}_w{str(wb).replace('.', 'p')}.toml"
+                with open(os.path.join(HERE, name), "w") as f:
+                    f.write(bucket(material, beta, wb))
+                n += 1
     print(f"wrote {n} scenarios to {HERE}")
 
 

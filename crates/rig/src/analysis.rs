@@ -388,19 +388,41 @@ pub fn separated_pairs(
 /// The front of a set of points along +x: in each of `bins` horizontal bands over [y0, y1], the
 /// point farthest in +x (the rupture line ahead of a tool moving in +x).
 pub fn front_along_x(points: &[Vec2], y0: Real, y1: Real, bins: usize) -> Vec<Vec2> {
+    front_quantile_along_x(points, y0, y1, bins, 1.0)
+}
+
+/// As [`front_along_x`], but in each band the point at the `quantile` of the band's x values
+/// (1: the farthest; 0.9 leaves the farthest tenth out, the stray marks ahead of a diffuse
+/// front). The quantile is taken by rank: the point of rank round(quantile (n - 1)); of points
+/// with equal x, the first in input order.
+pub fn front_quantile_along_x(
+    points: &[Vec2],
+    y0: Real,
+    y1: Real,
+    bins: usize,
+    quantile: Real,
+) -> Vec<Vec2> {
     let dy = (y1 - y0) / bins as Real;
-    let mut best: Vec<Option<Vec2>> = vec![None; bins];
+    let mut bands: Vec<Vec<Vec2>> = vec![Vec::new(); bins];
     for p in points {
         let k = ((p.y - y0) / dy).floor();
-        if k < 0.0 || k >= bins as Real {
-            continue;
-        }
-        let slot = &mut best[k as usize];
-        if slot.map_or(true, |q| p.x > q.x) {
-            *slot = Some(*p);
+        if k >= 0.0 && k < bins as Real {
+            bands[k as usize].push(*p);
         }
     }
-    best.into_iter().flatten().collect()
+    bands
+        .into_iter()
+        .filter(|b| !b.is_empty())
+        .map(|b| {
+            let mut xs: Vec<Real> = b.iter().map(|p| p.x).collect();
+            xs.sort_by(|a, c| a.total_cmp(c));
+            let rank = (quantile.clamp(0.0, 1.0) * (xs.len() - 1) as Real).round() as usize;
+            // Of points with equal x, the first in input order.
+            *b.iter()
+                .find(|p| p.x == xs[rank])
+                .expect("a point of the band")
+        })
+        .collect()
 }
 
 /// A straight line fitted to points.
@@ -594,6 +616,20 @@ mod tests {
         s.particles
             .add_disk(&s.materials, g, p, r, s.params.mass_model)
             .unwrap()
+    }
+
+    #[test]
+    fn quantile_front_leaves_the_stray_points_out() {
+        // One band: ten points at x = 0.1, ..., 1.0 and a stray one at x = 5.
+        let mut pts: Vec<Vec2> = (1..=10).map(|k| Vec2::new(0.1 * k as f64, 0.5)).collect();
+        pts.push(Vec2::new(5.0, 0.5));
+        assert_eq!(front_along_x(&pts, 0.0, 1.0, 1), vec![Vec2::new(5.0, 0.5)]);
+        // Rank round(0.9 * 10) = 9 of 0..=10: x = 1.0, the farthest of the ten.
+        let f = front_quantile_along_x(&pts, 0.0, 1.0, 1, 0.9);
+        assert!((f[0].x - 1.0).abs() < 1e-12, "{f:?}");
+        assert!((front_quantile_along_x(&pts, 0.0, 1.0, 1, 0.0)[0].x - 0.1).abs() < 1e-12);
+        // Two bands; empty bands give no point.
+        assert_eq!(front_quantile_along_x(&pts, 0.0, 2.0, 4, 1.0).len(), 1);
     }
 
     #[test]

@@ -7,7 +7,7 @@
 //! Bodies are followed by a material point: the area-weighted centroid of their pebbles (a
 //! disk's centre; for a clump a point fixed in it), so displacements are those of the grain.
 
-use crate::analysis::{fit_line, front_along_x, LineFit, TouchingPair};
+use crate::analysis::{fit_line, front_quantile_along_x, LineFit, TouchingPair};
 use crate::error::{positive, Result, RigError};
 use crate::geometry::BucketGeometry;
 use granular_core::math::{Real, Vec2};
@@ -171,7 +171,8 @@ pub fn separated_pair_points(
 pub struct RuptureLine {
     /// Midpoints of all separated pairs [m].
     pub marked: Vec<Vec2>,
-    /// The front: in each horizontal band, the marked point farthest in +x (ahead of the tool).
+    /// The front: in each horizontal band, the marked point at the search's `front_quantile` of
+    /// the band's x values (1: the farthest ahead of the tool).
     pub front: Vec<Vec2>,
     /// Straight line fitted to the front (its angle to the horizontal is the rupture angle).
     pub fit: Option<LineFit>,
@@ -196,6 +197,9 @@ pub struct RuptureSearch {
     pub min_neighbours: usize,
     /// See `min_neighbours` (a few grain diameters) [m].
     pub neighbour_radius: Real,
+    /// The front in a band is the point at this quantile of the x values of its points (1: the
+    /// farthest; 0.9 leaves out the stray tenth ahead of a diffuse zone).
+    pub front_quantile: Real,
 }
 
 /// The points with at least `min` other points within `radius` (O(n^2); n is the number of
@@ -247,7 +251,13 @@ pub fn rupture_line(
         .filter(|p| p.x >= search.min_x)
         .collect();
     let ahead = clustered(&ahead, search.min_neighbours, search.neighbour_radius);
-    let front = front_along_x(&ahead, search.y_range.0, search.y_range.1, search.bands);
+    let front = front_quantile_along_x(
+        &ahead,
+        search.y_range.0,
+        search.y_range.1,
+        search.bands,
+        search.front_quantile,
+    );
     let fit = fit_line(&front);
     Ok(RuptureLine { marked, front, fit })
 }
@@ -289,7 +299,13 @@ pub fn moving_zone_boundary(
         .map(|(p, _)| *p)
         .collect();
     let kept = clustered(&marked, search.min_neighbours, search.neighbour_radius);
-    let front = front_along_x(&kept, search.y_range.0, search.y_range.1, search.bands);
+    let front = front_quantile_along_x(
+        &kept,
+        search.y_range.0,
+        search.y_range.1,
+        search.bands,
+        search.front_quantile,
+    );
     let fit = fit_line(&front);
     Ok(RuptureLine { marked, front, fit })
 }
@@ -632,10 +648,19 @@ mod tests {
             bands: 25,
             min_neighbours: 2,
             neighbour_radius: 4.0 * r,
+            front_quantile: 1.0,
         };
         let line = rupture_line(&g, &p0, &now, &search).unwrap();
         let fit = line.fit.unwrap();
         assert!((fit.angle_deg - 40.0).abs() < 1.0, "{}", fit.angle_deg);
+        // The 0.9 quantile front of the same marks: the band's marks lie along the line, so the
+        // front moves a little inside it and keeps its angle.
+        let q = RuptureSearch {
+            front_quantile: 0.9,
+            ..search
+        };
+        let fit_q = rupture_line(&g, &p0, &now, &q).unwrap().fit.unwrap();
+        assert!((fit_q.angle_deg - 40.0).abs() < 1.5, "{}", fit_q.angle_deg);
         assert!(line.front.len() >= 20, "{}", line.front.len());
         // An isolated separated pair far ahead (a rattler on the surface) does not move the line.
         let mut rattled = now.clone();
