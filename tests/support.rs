@@ -150,6 +150,36 @@ pub fn rained_bed(
     state
 }
 
+/// Adds a vertical blade (body "blade", part "face": a 5 mm plate from y = 0.001 to 0.2 m with
+/// its active face at x = 0) moving at `speed` m/s along +x, from the left wall of a bed.
+pub fn add_pushing_blade(state: &mut State, speed: f64) {
+    let steel = state.materials.id("steel").unwrap();
+    let blade = state
+        .walls
+        .add_body(
+            "blade",
+            Vec2::zeros(),
+            WallMotion::constant(speed, 0.0, 0.0),
+        )
+        .unwrap();
+    state
+        .walls
+        .add_polyline(
+            blade,
+            "face",
+            steel,
+            &[
+                Vec2::new(0.0, 0.001),
+                Vec2::new(0.0, 0.2),
+                Vec2::new(-0.005, 0.2),
+                Vec2::new(-0.005, 0.001),
+            ],
+            true,
+            false,
+        )
+        .unwrap();
+}
+
 /// Steps a state on a CPU backend with `threads` threads and returns the final state.
 pub fn run_cpu(state: &State, threads: usize, steps: u64) -> State {
     let mut cpu = CpuBackend::new(threads).unwrap();

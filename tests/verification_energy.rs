@@ -52,31 +52,7 @@ fn ledger_closes_with_a_wall_pushed_through_a_bed() {
     state.params.time_step = TimeStep::Auto { safety: 0.2 };
     state = run_cpu(&state, 1, 20_000);
     // A vertical blade starts flush with the left wall and pushes at 0.1 m/s.
-    let steel = state.materials.id("steel").unwrap();
-    let blade = state
-        .walls
-        .add_body(
-            "blade",
-            Vec2::new(0.0, 0.0),
-            WallMotion::constant(0.1, 0.0, 0.0),
-        )
-        .unwrap();
-    state
-        .walls
-        .add_polyline(
-            blade,
-            "face",
-            steel,
-            &[
-                Vec2::new(0.0, 0.001),
-                Vec2::new(0.0, 0.2),
-                Vec2::new(-0.005, 0.2),
-                Vec2::new(-0.005, 0.001),
-            ],
-            true,
-            false,
-        )
-        .unwrap();
+    add_pushing_blade(&mut state, 0.1);
     state.energy = Default::default();
     // About 40 mm of travel at 0.1 m/s, on every backend (the GPU keeps the upload's time step,
     // the auto step of the settled bed).

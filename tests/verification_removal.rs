@@ -107,27 +107,7 @@ fn the_ledger_closes_while_material_above_a_level_is_removed() {
     let level = top - 0.01;
     // A vertical blade pushes from the left wall at 0.1 m/s and heaps the bed up against the
     // right wall; every 100 steps whatever rises above `level` is taken away.
-    let steel = state.materials.id("steel").unwrap();
-    let blade = state
-        .walls
-        .add_body("blade", Vec2::zeros(), WallMotion::constant(0.1, 0.0, 0.0))
-        .unwrap();
-    state
-        .walls
-        .add_polyline(
-            blade,
-            "face",
-            steel,
-            &[
-                Vec2::new(0.0, 0.001),
-                Vec2::new(0.0, 0.2),
-                Vec2::new(-0.005, 0.2),
-                Vec2::new(-0.005, 0.001),
-            ],
-            true,
-            false,
-        )
-        .unwrap();
+    add_pushing_blade(&mut state, 0.1);
     state.energy = Default::default();
     let mass0: f64 = state.particles.bodies.mass.iter().sum();
     let mut cpu = CpuBackend::new(2).unwrap();

@@ -127,6 +127,15 @@ fn grains_of(f: &Frame) -> Result<Grains, String> {
     Grains::new(pos, f.radius.clone(), f.body.clone()).map_err(|e| e.to_string())
 }
 
+/// The largest x reached by any grain [m] (the far end of the bed).
+fn right_edge(g: &Grains) -> f64 {
+    g.pos
+        .iter()
+        .zip(&g.radius)
+        .map(|(p, r)| p.x + r)
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
 /// The grains of two samples restricted to the bodies present in both, matched by body id (the
 /// constant-depth mode removes bodies between samples; the survivors keep their order). Frames
 /// without ids (older runs) must hold the same bodies.
@@ -884,12 +893,7 @@ fn immersed_depth(c: &mut Ctx, g: &rig::geometry::BladeGeometry) -> Result<Value
     };
     let before = grains_of(&start.frame)?;
     let x0 = g.tip.x + (g.depth * g.alpha.cos() / g.alpha.sin()).max(0.0);
-    let x1 = before
-        .pos
-        .iter()
-        .zip(&before.radius)
-        .map(|(p, r)| p.x + r)
-        .fold(f64::NEG_INFINITY, f64::max);
+    let x1 = right_edge(&before);
     let bins = c.inp.s.analysis.as_ref().map_or(100, |a| a.surface_bins);
     let Some(surface) = (x1 > x0)
         .then(|| ra::mean_height(&ra::surface_profile_of(&before, x0, x1, bins)))
@@ -944,12 +948,7 @@ fn psi(
     // From the face at the surface (in front of the final blade) to the far end of the bed.
     let cot = g.alpha.cos() / g.alpha.sin();
     let x0 = g.tip.x + d_final.x - (g.depth * cot).max(0.0);
-    let x1 = after
-        .pos
-        .iter()
-        .zip(&after.radius)
-        .map(|(p, r)| p.x + r)
-        .fold(f64::NEG_INFINITY, f64::max);
+    let x1 = right_edge(&after);
     if x1 <= x0 {
         c.skipped
             .push("compressibility: no bed in front of the blade".into());

@@ -208,6 +208,21 @@ struct Own {
     mass: Real,
 }
 
+impl Own {
+    #[inline(always)]
+    fn of(ctx: &Ctx, i: usize) -> Own {
+        let p = &ctx.p;
+        Own {
+            pos: p.pos[i],
+            vel: p.vel[i],
+            omega: p.omega[i],
+            radius: p.radius[i],
+            material: p.material[i],
+            mass: ctx.mass[p.body[i] as usize],
+        }
+    }
+}
+
 /// One chunk of pebbles: their own rows of pair slots, then of wall slots.
 #[inline(always)]
 fn chunk_forces<const E: bool, const L: u8>(
@@ -255,15 +270,7 @@ fn row_forces<const E: bool, const L: u8>(
     wall_slots: &mut [WallSlot],
     a: &mut PebbleAccum,
 ) -> (Vec2, Real) {
-    let p = &ctx.p;
-    let own = Own {
-        pos: p.pos[i],
-        vel: p.vel[i],
-        omega: p.omega[i],
-        radius: p.radius[i],
-        material: p.material[i],
-        mass: ctx.mass[p.body[i] as usize],
-    };
+    let own = Own::of(ctx, i);
     let mut f = Vec2::zeros();
     let mut t: Real = 0.0;
     if E {
@@ -497,14 +504,7 @@ pub(crate) fn leaving_contact_energy(
     };
     let (mut f, mut t) = (Vec2::zeros(), 0.0);
     for i in 0..n {
-        let own = Own {
-            pos: pebbles.pos[i],
-            vel: pebbles.vel[i],
-            omega: pebbles.omega[i],
-            radius: pebbles.radius[i],
-            material: pebbles.material[i],
-            mass: bodies.mass[pebbles.body[i] as usize],
-        };
+        let own = Own::of(&ctx, i);
         for s in pairs.row(i) {
             if !(leaving[i] || leaving[pairs.slots[s].other as usize]) {
                 continue;
