@@ -373,6 +373,27 @@ fn blade_run_compares_with_the_soil_mechanics_predictions() {
     // A scenario file without --run-dir is refused (exit 2).
     let o = run(&["compare", "tests/good/tiny_blade.toml"]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    // --depth evaluates the theories at another h: Coulomb's draft scales with h^2 (c = q = 0).
+    let o = run(&[
+        "compare",
+        out.to_str().unwrap(),
+        "--json",
+        "--depth",
+        "0.04",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let deeper: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let ratio = deeper["predictions"][0]["Fx"].as_f64().unwrap() / coulomb;
+    assert!((ratio - 4.0).abs() < 1e-9, "{ratio}");
+    for bad in ["0", "-0.1", "nan"] {
+        let o = run(&["compare", out.to_str().unwrap(), &format!("--depth={bad}")]);
+        let t = text(&o);
+        assert_eq!(o.status.code(), Some(2), "{t}");
+        assert!(
+            t.contains("--depth") && t.contains("expected an immersed depth > 0"),
+            "{t}"
+        );
+    }
 }
 
 /// A `[[buckets]]` bucket on its free vertical arm in a tilted rig: its eight parts are in

@@ -33,6 +33,10 @@ pub struct CompareArgs {
     /// Bulk density [kg/m^3] (default: [compare] bulk_density).
     #[arg(long)]
     density: Option<f64>,
+    /// Immersed depth h of the predictions [m] (default: the blade's depth; the run's measured
+    /// immersed depth, from its analysis, is printed beside it).
+    #[arg(long)]
+    depth: Option<f64>,
     /// Where the CSV and the PNG go (default: the run directory; the PNG under plots/).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -148,13 +152,14 @@ pub fn soil_params(
     phi: f64,
     delta: f64,
     density: f64,
+    depth: f64,
 ) -> SoilParams {
     let g = crate::build::gravity(s).norm();
     SoilParams {
         phi_deg: phi,
         delta_deg: delta,
         alpha_deg: b.alpha_deg,
-        depth: b.depth,
+        depth,
         width: s
             .compare
             .as_ref()
@@ -162,7 +167,7 @@ pub fn soil_params(
             .unwrap_or(s.simulation.thickness),
         density,
         gravity: g,
-        ..SoilParams::granular(phi, delta, b.alpha_deg, b.depth)
+        ..SoilParams::granular(phi, delta, b.alpha_deg, depth)
     }
 }
 
@@ -228,7 +233,21 @@ pub fn run(args: &CompareArgs) -> Result<(), CliError> {
     )?;
     let dem = dem_mean(&cols[0], &cols[1], &cols[2], c.and_then(|c| c.window))
         .map_err(|e| input(format!("{}: {e}", dir.join("series.csv").display())))?;
-    let p = soil_params(&s, blade, phi, delta, density);
+    let depth = match args.depth {
+        Some(h) if !(h.is_finite() && h > 0.0) => {
+            return Err(input(format!(
+                "--depth {h} is invalid: expected an immersed depth > 0 [m]"
+            )))
+        }
+        Some(h) => h,
+        None => blade.depth,
+    };
+    let p = soil_params(&s, blade, phi, delta, density, depth);
+    // The bed's own immersed depth, measured by the run's analysis (summary.json), if any.
+    let measured_depth = std::fs::read_to_string(dir.join("summary.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .and_then(|v| v["analysis"]["immersed_depth"]["measured_m"].as_f64());
     let preds: Vec<(Method, Result<soil_mech::BladeForce, String>)> = METHODS
         .iter()
         .map(|m| (*m, m.force(&p).map_err(|e| e.to_string())))
@@ -310,6 +329,7 @@ pub fn run(args: &CompareArgs) -> Result<(), CliError> {
                 "phi_deg": p.phi_deg, "delta_deg": p.delta_deg, "alpha_deg": p.alpha_deg,
                 "depth": p.depth, "width": p.width, "density": p.density, "gravity": p.gravity,
             },
+            "measured_immersed_depth": measured_depth,
             "dem": dem,
             "predictions": preds.iter().map(|(m, r)| match r {
                 Ok(f) => serde_json::json!({
@@ -328,6 +348,12 @@ pub fn run(args: &CompareArgs) -> Result<(), CliError> {
             "{name}: alpha = {} deg, h = {} m, B = {} m; phi = {phi} deg, delta = {delta} deg, bulk density = {density} kg/m^3",
             p.alpha_deg, p.depth, p.width
         );
+        if let Some(hm) = measured_depth {
+            println!(
+                "bed: measured immersed depth {hm:.4} m ({:.3} of the h used; --depth sets it)",
+                hm / p.depth
+            );
+        }
         println!(
             "DEM: mean Fx = {:.4} N (std {:.4} N), Fy = {:.4} N over {} rows, dx in [{:.4}, {:.4}] m",
             dem.mean_fx, dem.std_fx, dem.mean_fy, dem.rows, dem.window[0], dem.window[1]
