@@ -33,26 +33,7 @@ fn settle_and_push(backend: &mut dyn Backend, bed: &State, settle: u64, push: u6
     backend.download(&mut s).unwrap();
     let height = mean_height(&s);
     // A vertical blade enters from the left wall at 0.2 m/s.
-    let steel = s.materials.id("steel").unwrap();
-    let blade = s
-        .walls
-        .add_body("blade", Vec2::zeros(), WallMotion::constant(0.2, 0.0, 0.0))
-        .unwrap();
-    s.walls
-        .add_polyline(
-            blade,
-            "face",
-            steel,
-            &[
-                Vec2::new(0.0, 0.001),
-                Vec2::new(0.0, 0.3),
-                Vec2::new(-0.005, 0.3),
-                Vec2::new(-0.005, 0.001),
-            ],
-            true,
-            false,
-        )
-        .unwrap();
+    add_pushing_blade(&mut s, 0.2, 0.3);
     s.energy = Default::default();
     s.contacts.stale = true;
     backend.upload(&s).unwrap();

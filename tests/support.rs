@@ -113,7 +113,6 @@ pub fn rained_bed(
     alpha: f64,
     seed: u64,
 ) -> State {
-    use granular_core::generate::{rain_fill, Grain, RainFill, SizeDistribution};
     let params = SimParams {
         gravity: Vec2::new(0.0, -9.81),
         time_step: TimeStep::Auto { safety: 0.5 },
@@ -134,25 +133,37 @@ pub fn rained_bed(
         .walls
         .add_box(b, steel, Vec2::zeros(), Vec2::new(w, 4.0 * w), false)
         .unwrap();
+    rain_disks(
+        &mut state,
+        [Vec2::zeros(), Vec2::new(w, 2.0 * w)],
+        n,
+        [r_min, r_max],
+        seed,
+    );
+    state
+}
+
+/// Rains `count` "grain" disks with radii uniform in `radii` into the rectangle `region`.
+pub fn rain_disks(state: &mut State, region: [Vec2; 2], count: usize, radii: [f64; 2], seed: u64) {
+    use granular_core::generate::{rain_fill, Grain, RainFill, SizeDistribution};
     let fill = RainFill {
-        lo: Vec2::new(0.0, 0.0),
-        hi: Vec2::new(w, 2.0 * w),
-        count: n,
+        lo: region[0],
+        hi: region[1],
+        count,
         material: "grain".into(),
         grain: Grain::Disk(SizeDistribution::Uniform {
-            min: r_min,
-            max: r_max,
+            min: radii[0],
+            max: radii[1],
         }),
         seed,
         attempts: 1000,
     };
-    rain_fill(&mut state, &fill).unwrap();
-    state
+    rain_fill(state, &fill).unwrap();
 }
 
-/// Adds a vertical blade (body "blade", part "face": a 5 mm plate from y = 0.001 to 0.2 m with
-/// its active face at x = 0) moving at `speed` m/s along +x, from the left wall of a bed.
-pub fn add_pushing_blade(state: &mut State, speed: f64) {
+/// Adds a vertical blade (body "blade", part "face": a 5 mm plate from y = 0.001 m to `height`
+/// with its active face at x = 0) moving at `speed` m/s along +x, from the left wall of a bed.
+pub fn add_pushing_blade(state: &mut State, speed: f64, height: f64) {
     let steel = state.materials.id("steel").unwrap();
     let blade = state
         .walls
@@ -170,8 +181,8 @@ pub fn add_pushing_blade(state: &mut State, speed: f64) {
             steel,
             &[
                 Vec2::new(0.0, 0.001),
-                Vec2::new(0.0, 0.2),
-                Vec2::new(-0.005, 0.2),
+                Vec2::new(0.0, height),
+                Vec2::new(-0.005, height),
                 Vec2::new(-0.005, 0.001),
             ],
             true,

@@ -52,7 +52,7 @@ fn ledger_closes_with_a_wall_pushed_through_a_bed() {
     state.params.time_step = TimeStep::Auto { safety: 0.2 };
     state = run_cpu(&state, 1, 20_000);
     // A vertical blade starts flush with the left wall and pushes at 0.1 m/s.
-    add_pushing_blade(&mut state, 0.1);
+    add_pushing_blade(&mut state, 0.1, 0.2);
     state.energy = Default::default();
     // About 40 mm of travel at 0.1 m/s, on every backend (the GPU keeps the upload's time step,
     // the auto step of the settled bed).

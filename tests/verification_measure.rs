@@ -115,19 +115,13 @@ fn servo_wall_holds_its_target_stress() {
         .walls
         .add_box(b, steel, Vec2::zeros(), Vec2::new(0.1, 0.3), false)
         .unwrap();
-    let fill = RainFill {
-        lo: Vec2::zeros(),
-        hi: Vec2::new(0.1, 0.2),
-        count: 200,
-        material: "grain".into(),
-        grain: Grain::Disk(SizeDistribution::Uniform {
-            min: 0.0025,
-            max: 0.003,
-        }),
-        seed: 3,
-        attempts: 1000,
-    };
-    rain_fill(&mut state, &fill).unwrap();
+    rain_disks(
+        &mut state,
+        [Vec2::zeros(), Vec2::new(0.1, 0.2)],
+        200,
+        [0.0025, 0.003],
+        3,
+    );
     let mut state = run_cpu(&state, 1, 40_000);
     let target = 2000.0;
     add_servo_lid(&mut state, 0.1, target);

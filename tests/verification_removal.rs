@@ -2,7 +2,6 @@
 //! if the removed bodies had never been there, on every backend, and the energy ledger still
 //! closes with the energy the removed bodies carried away booked as `removed`.
 
-use granular_core::generate::{rain_fill, Grain, RainFill, SizeDistribution};
 use granular_core::prelude::*;
 use granular_tests::*;
 
@@ -24,19 +23,13 @@ fn beds_a_and_b() -> State {
     s.walls
         .add_box(b, steel, Vec2::new(1.0, 0.0), Vec2::new(1.1, 0.4), false)
         .unwrap();
-    let fill = RainFill {
-        lo: Vec2::new(1.0, 0.0),
-        hi: Vec2::new(1.1, 0.2),
-        count: 60,
-        material: "grain".into(),
-        grain: Grain::Disk(SizeDistribution::Uniform {
-            min: 0.003,
-            max: 0.005,
-        }),
-        seed: 9,
-        attempts: 1000,
-    };
-    rain_fill(&mut s, &fill).unwrap();
+    rain_disks(
+        &mut s,
+        [Vec2::new(1.0, 0.0), Vec2::new(1.1, 0.2)],
+        60,
+        [0.003, 0.005],
+        9,
+    );
     s
 }
 
@@ -107,7 +100,7 @@ fn the_ledger_closes_while_material_above_a_level_is_removed() {
     let level = top - 0.01;
     // A vertical blade pushes from the left wall at 0.1 m/s and heaps the bed up against the
     // right wall; every 100 steps whatever rises above `level` is taken away.
-    add_pushing_blade(&mut state, 0.1);
+    add_pushing_blade(&mut state, 0.1, 0.2);
     state.energy = Default::default();
     let mass0: f64 = state.particles.bodies.mass.iter().sum();
     let mut cpu = CpuBackend::new(2).unwrap();

@@ -137,16 +137,8 @@ fn right_edge(g: &Grains) -> f64 {
 }
 
 /// The grains of two samples restricted to the bodies present in both, matched by body id (the
-/// constant-depth mode removes bodies between samples; the survivors keep their order). Frames
-/// without ids (older runs) must hold the same bodies.
+/// constant-depth mode removes bodies between samples; the survivors keep their order).
 fn common_grains(a: &Frame, b: &Frame) -> Result<(Grains, Grains), String> {
-    if a.body_id.is_empty() || b.body_id.is_empty() {
-        let (g0, g1) = (grains_of(a)?, grains_of(b)?);
-        if g0.bodies() != g1.bodies() {
-            return Err("the particle count changed between the two samples".into());
-        }
-        return Ok((g0, g1));
-    }
     let ids = |f: &Frame| {
         f.body_id
             .iter()
@@ -1622,4 +1614,40 @@ pub fn run(args: &AnalyseArgs) -> Result<(), crate::CliError> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A frame of single-disk bodies with the given ids at x = id.
+    fn frame(ids: &[u64], dy: f64) -> Frame {
+        Frame {
+            position: ids.iter().flat_map(|&i| [i as f64, dy]).collect(),
+            radius: vec![0.1; ids.len()],
+            body: (0..ids.len() as u32).collect(),
+            body_id: ids.to_vec(),
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn common_grains_match_the_bodies_present_in_both_by_id() {
+        // Body 1 was removed between the samples, body 4 is new in the second (never happens in a
+        // run, but either side may lack bodies): the common bodies 0, 2, 3 pair up in order.
+        let (a, b) = common_grains(&frame(&[0, 1, 2, 3], 0.0), &frame(&[0, 2, 3, 4], 1.0)).unwrap();
+        assert_eq!((a.bodies(), b.bodies()), (3, 3));
+        let xs = |g: &Grains| g.pos.iter().map(|p| p.x).collect::<Vec<_>>();
+        assert_eq!(xs(&a), vec![0.0, 2.0, 3.0]);
+        assert_eq!(xs(&a), xs(&b));
+        assert!(b.pos.iter().all(|p| p.y == 1.0) && a.body == vec![0, 1, 2]);
+        // A two-pebble body keeps both pebbles under one body index.
+        let mut c = frame(&[5, 5, 6], 0.0);
+        c.body = vec![0, 0, 1];
+        let (c0, c1) = common_grains(&c, &frame(&[5, 6], 0.0)).unwrap();
+        assert_eq!(
+            (c0.bodies(), c0.body.clone(), c1.bodies()),
+            (2, vec![0, 0, 1], 2)
+        );
+    }
 }

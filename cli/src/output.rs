@@ -34,7 +34,6 @@ pub struct Frame {
     /// Body index of each pebble.
     pub body: Vec<u32>,
     /// The stable id of each pebble's body (matches bodies across frames when some were removed).
-    #[serde(default)]
     pub body_id: Vec<u64>,
     /// Material id of each pebble.
     pub material: Vec<u32>,

@@ -703,14 +703,12 @@ fn drive(sess: &Session, cpu: &mut Stepper, p: &mut Progress) -> Result<bool, Cl
             apply_stage_motions(s, p.stage, state)?;
             let struck_off = match s.stages[p.stage].strike_off {
                 Some(level) => {
-                    let above: Vec<bool> = state
-                        .particles
-                        .bodies
-                        .pos
-                        .iter()
-                        .map(|x| x.y > level)
-                        .collect();
-                    let r = state.remove_bodies(&above).map_err(|e| {
+                    let strike = rig::constant_depth::ConstantDepth {
+                        level,
+                        x_min: None,
+                        x_max: None,
+                    };
+                    let r = strike.remove_excess(state).map_err(|e| {
                         CliError::Run(format!("stages.{}.strike_off: {e}", s.stages[p.stage].name))
                     })?;
                     if !sess.quiet {

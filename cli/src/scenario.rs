@@ -635,14 +635,14 @@ fn default_removal_every() -> u64 {
 }
 
 impl ConstantDepthSpec {
-    /// The removal rule of a checked scenario.
+    /// The removal rule of a checked scenario (the check ensures the level or the blade).
     pub fn rule(&self, s: &Scenario) -> rig::constant_depth::ConstantDepth {
         let level = self.level.unwrap_or_else(|| {
             let blade = match &self.blade {
                 Some(name) => s.blades.iter().find(|b| &b.name == name),
                 None => s.blades.first(),
             };
-            blade.map_or(f64::NAN, |b| b.surface_y)
+            blade.expect("a checked scenario names the blade").surface_y
         });
         rig::constant_depth::ConstantDepth {
             level,

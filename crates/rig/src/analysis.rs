@@ -393,8 +393,8 @@ pub fn front_along_x(points: &[Vec2], y0: Real, y1: Real, bins: usize) -> Vec<Ve
 
 /// As [`front_along_x`], but in each band the point at the `quantile` of the band's x values
 /// (1: the farthest; 0.9 leaves the farthest tenth out, the stray marks ahead of a diffuse
-/// front). The quantile is taken by rank: the point of rank round(quantile (n - 1)); of points
-/// with equal x, the first in input order.
+/// front). The quantile (clamped to [0, 1]; callers validate it) is taken by rank: the point of
+/// rank round(quantile (n - 1)); of points with equal x, the first in input order.
 pub fn front_quantile_along_x(
     points: &[Vec2],
     y0: Real,

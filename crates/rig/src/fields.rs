@@ -654,13 +654,13 @@ mod tests {
         let fit = line.fit.unwrap();
         assert!((fit.angle_deg - 40.0).abs() < 1.0, "{}", fit.angle_deg);
         // The 0.9 quantile front of the same marks: the band's marks lie along the line, so the
-        // front moves a little inside it and keeps its angle.
+        // front moves a little inside it and keeps its angle (measured: 40.07 deg, as the max).
         let q = RuptureSearch {
             front_quantile: 0.9,
             ..search
         };
         let fit_q = rupture_line(&g, &p0, &now, &q).unwrap().fit.unwrap();
-        assert!((fit_q.angle_deg - 40.0).abs() < 1.5, "{}", fit_q.angle_deg);
+        assert!((fit_q.angle_deg - 40.0).abs() < 1.0, "{}", fit_q.angle_deg);
         assert!(line.front.len() >= 20, "{}", line.front.len());
         // An isolated separated pair far ahead (a rattler on the surface) does not move the line.
         let mut rattled = now.clone();

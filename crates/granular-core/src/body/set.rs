@@ -74,7 +74,6 @@ pub struct BodySet {
     /// are removed.
     pub id: Vec<u64>,
     /// The id the next body added gets.
-    #[serde(default)]
     pub next_id: u64,
 }
 
@@ -143,8 +142,8 @@ impl Particles {
             b.pebble_start.push(0);
         }
         // Ids are never reused, also after bodies were removed.
-        let id = b.next_id.max(b.id.last().map_or(0, |last| last + 1));
-        b.next_id = id + 1;
+        let id = b.next_id;
+        b.next_id += 1;
         b.pos.push(pos);
         b.angle.push(angle);
         b.vel.push(Vec2::zeros());
