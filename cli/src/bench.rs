@@ -154,6 +154,8 @@ fn report(
         "kinetic_energy_j": state.energy.kinetic(),
         "pile_height_m": height,
         "coordination_per_disk": coordination.per_pebble,
+        "pair_slots_per_disk": state.contacts.pairs.slots.len() as f64 / state.particles.pebbles.len().max(1) as f64,
+        "state_hash": format!("{:016x}", state.state_hash()),
     })
 }
 

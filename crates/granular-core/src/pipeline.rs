@@ -15,6 +15,8 @@ use crate::state::{State, TimeStep};
 #[derive(Debug, Default)]
 pub struct CpuPipeline {
     accum: Vec<PebbleAccum>,
+    /// Use the scalar pair kernel even without energy tracking (the batched kernel's reference).
+    pub(crate) scalar_kernel: bool,
     /// Wall-clock seconds spent per stage since creation.
     pub stage_times: StageTimes,
 }
@@ -149,6 +151,7 @@ impl CpuPipeline {
             dt_previous,
             params.track_energy,
             &mut self.accum,
+            !self.scalar_kernel,
         );
         lap(&mut times.forces);
         let kinetic_before = if params.track_energy && !state.energy.started {

@@ -7,13 +7,16 @@ use crate::body::{BodySet, PebbleSet};
 use crate::contact::store::{PairSlot, WallSlot};
 use crate::contact::DeferredWork;
 use crate::contact::{
-    contact_response, ContactGeometry, ContactHistory, ContactKinematics, ContactStore, LawKind,
-    MaterialTable, PairParams,
+    contact_response, ContactGeometry, ContactHistory, ContactKinematics, ContactResponse,
+    ContactStore, LawKind, MaterialTable, PairParams,
 };
 use crate::math::{cross, omega_cross, perp, Real, Vec2};
 use crate::narrow_phase::wall_hit;
 use crate::wall::WallSet;
 use rayon::prelude::*;
+
+mod linear_lanes;
+mod pair_batch;
 
 /// Pebbles per parallel work item.
 pub const CHUNK: usize = 256;
@@ -74,6 +77,8 @@ fn prepare_energy(
 /// partners and of its walls, in slot order, and their moments about the pebble centre) are
 /// written into `pebbles.force` / `pebbles.torque`, where the body stage adds the lower-triangle
 /// slots; with `track_energy`, the energy terms go into `accum` (else it is left empty).
+/// `batched`: without energy tracking, use the batched pair kernel (bitwise the same result as
+/// the scalar one, faster; the scalar one is kept for the energy terms and as its reference).
 pub fn compute_forces(
     pebbles: &mut PebbleSet,
     bodies: &BodySet,
@@ -84,6 +89,7 @@ pub fn compute_forces(
     dt_previous: Real,
     track_energy: bool,
     accum: &mut Vec<PebbleAccum>,
+    batched: bool,
 ) {
     let n = pebbles.len();
     prepare_energy(store, accum, n, track_energy);
@@ -134,7 +140,7 @@ pub fn compute_forces(
                             &ctx, pair_start, wall_start, c, force, torque, ps, ws, ds, acc,
                         );
                     });
-            } else {
+            } else if !batched {
                 work.for_each(|(c, (((force, torque), ps), ws))| {
                     chunk_forces::<false, { $l }>(
                         &ctx,
@@ -147,6 +153,12 @@ pub fn compute_forces(
                         ws,
                         &mut [],
                         &mut [],
+                    );
+                });
+            } else {
+                work.for_each(|(c, (((force, torque), ps), ws))| {
+                    pair_batch::chunk_forces_batched::<{ $l }>(
+                        &ctx, pair_start, wall_start, c, force, torque, ps, ws,
                     );
                 });
             }
@@ -319,19 +331,11 @@ fn pair_contact<const E: bool, const L: u8>(
         }
         return;
     }
-    let dist = dist2.sqrt();
-    // Normal from j to i (the receiver); coincident centres get an arbitrary, fixed normal.
-    let n = if dist > 0.0 {
-        d * (1.0 / dist)
-    } else {
-        Vec2::new(1.0, 0.0)
-    };
-    let overlap = rsum - dist;
-    let arm_i = -n * (ri - 0.5 * overlap);
-    let arm_j = n * (rj - 0.5 * overlap);
+    let frame = PairFrame::new(
+        d, dist2, rsum, ri, rj, own.vel, own.omega, p.vel[j], p.omega[j],
+    );
+    let PairFrame { n, t, v_rel, .. } = frame;
     let (wi, wj) = (own.omega, p.omega[j]);
-    let v_rel = own.vel + omega_cross(wi, arm_i) - p.vel[j] - omega_cross(wj, arm_j);
-    let t = perp(n);
     if pending {
         // Settle the last step's work with this half step's velocities.
         let (friction, damping) = deferred.settle(
@@ -351,7 +355,126 @@ fn pair_contact<const E: bool, const L: u8>(
         slot.torque_other = 0.0;
         return;
     }
+    let pp = ctx.materials.pair(own.material, p.material[j]);
     let (mi, mj) = (own.mass, ctx.mass[p.body[j] as usize]);
+    let (kin, r, out) = touching_pair::<E, L>(
+        pp,
+        &frame,
+        ri,
+        rj,
+        rsum,
+        wi - wj,
+        mi,
+        mj,
+        ctx.dt,
+        &mut slot.history,
+    );
+    slot.force = out.force;
+    slot.torque_other = out.torque_other;
+    if E {
+        let (d, friction, damping) = DeferredWork::record(&kin, &r);
+        *deferred = d;
+        a.slip_particle += friction;
+        a.damping += damping;
+    }
+    *f_sum += out.force;
+    *t_sum += out.torque_own;
+    if E {
+        a.strain_normal += r.normal_strain_energy;
+        a.strain_shear += r.strain_energy - r.normal_strain_energy;
+    }
+}
+
+/// The frame of a disk pair whose centres are `d` = xi - xj apart (|d|^2 = `dist2`): the unit
+/// normal from j to i (an arbitrary, fixed one for coincident centres), the tangent, the overlap
+/// `rsum - |d|`, the lever arms from each centre to the contact point (the middle of the
+/// overlap) and i's velocity relative to j there.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct PairFrame {
+    /// Unit normal from j to i.
+    pub n: Vec2,
+    /// Unit tangent perp(n).
+    pub t: Vec2,
+    /// Overlap (> 0 when touching) [m].
+    pub overlap: Real,
+    /// Lever arm of i [m].
+    pub arm_i: Vec2,
+    /// Lever arm of j [m].
+    pub arm_j: Vec2,
+    /// Velocity of i relative to j at the contact point [m/s].
+    pub v_rel: Vec2,
+}
+
+impl PairFrame {
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub(crate) fn new(
+        d: Vec2,
+        dist2: Real,
+        rsum: Real,
+        ri: Real,
+        rj: Real,
+        vi: Vec2,
+        wi: Real,
+        vj: Vec2,
+        wj: Real,
+    ) -> PairFrame {
+        let dist = dist2.sqrt();
+        let n = if dist > 0.0 {
+            d * (1.0 / dist)
+        } else {
+            Vec2::new(1.0, 0.0)
+        };
+        let overlap = rsum - dist;
+        let arm_i = -n * (ri - 0.5 * overlap);
+        let arm_j = n * (rj - 0.5 * overlap);
+        let v_rel = vi + omega_cross(wi, arm_i) - vj - omega_cross(wj, arm_j);
+        PairFrame {
+            n,
+            t: perp(n),
+            overlap,
+            arm_i,
+            arm_j,
+            v_rel,
+        }
+    }
+}
+
+/// What a touching pair puts on its two pebbles.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct PairForces {
+    /// Force on i [N] (j gets the opposite).
+    pub force: Vec2,
+    /// Moment on i about its centre [N m].
+    pub torque_own: Real,
+    /// Moment on j about its centre [N m].
+    pub torque_other: Real,
+}
+
+/// The response of a touching pair (overlap > 0) in its frame; advances the history. The one
+/// definition the scalar and the batched kernels share.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub(crate) fn touching_pair<const E: bool, const L: u8>(
+    pp: &PairParams,
+    frame: &PairFrame,
+    ri: Real,
+    rj: Real,
+    rsum: Real,
+    relative_spin: Real,
+    mi: Real,
+    mj: Real,
+    dt: Real,
+    history: &mut ContactHistory,
+) -> (ContactKinematics, ContactResponse, PairForces) {
+    let PairFrame {
+        n,
+        t,
+        overlap,
+        arm_i,
+        arm_j,
+        v_rel,
+    } = *frame;
     // One division for the radius and one for the mass combinations.
     let rolling_radius = ri * rj * (1.0 / rsum);
     let kin = ContactKinematics {
@@ -361,29 +484,20 @@ fn pair_contact<const E: bool, const L: u8>(
         },
         normal_velocity: v_rel.dot(&n),
         tangential_velocity: v_rel.dot(&t),
-        relative_spin: wi - wj,
+        relative_spin,
         rolling_radius,
         effective_mass: mi * mj / (mi + mj),
-        dt: ctx.dt,
+        dt,
         energy: E,
     };
-    let pp = ctx.materials.pair(own.material, p.material[j]);
-    let r = contact_response(pp, law::<L>(pp), &kin, &mut slot.history);
+    let r = contact_response(pp, law::<L>(pp), &kin, history);
     let f = r.normal_force * n + r.shear_force * t;
-    slot.force = f;
-    slot.torque_other = cross(arm_j, -f) - r.rolling_moment;
-    if E {
-        let (d, friction, damping) = DeferredWork::record(&kin, &r);
-        *deferred = d;
-        a.slip_particle += friction;
-        a.damping += damping;
-    }
-    *f_sum += f;
-    *t_sum += cross(arm_i, f) + r.rolling_moment;
-    if E {
-        a.strain_normal += r.normal_strain_energy;
-        a.strain_shear += r.strain_energy - r.normal_strain_energy;
-    }
+    let forces = PairForces {
+        force: f,
+        torque_own: cross(arm_i, f) + r.rolling_moment,
+        torque_other: cross(arm_j, -f) - r.rolling_moment,
+    };
+    (kin, r, forces)
 }
 
 #[inline(always)]

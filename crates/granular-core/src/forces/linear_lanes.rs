@@ -1,0 +1,131 @@
+//! The linear contact law for a batch of touching pairs with one parameter set, four pairs at a
+//! time: every quantity is a `[f64; 4]` of lanes, so that the compiler emits packed SIMD
+//! (selects for the branches of the scalar kernel). The same IEEE operations as the scalar
+//! kernel ([`super::PairFrame::new`], [`super::touching_pair`], [`crate::contact::contact_response`]
+//! with [`crate::contact::law::linear`]), in the same order, lane by lane: the results are bitwise
+//! those of the scalar kernel (no fused multiply-add; `pair_batch`'s tests check it).
+
+use super::pair_batch::{Batch, Solved, BATCH};
+use crate::contact::PairParams;
+use crate::math::Real;
+
+/// Lanes per group.
+const LANES: usize = 4;
+type Lanes = [Real; LANES];
+
+/// A lane vector from a function of the lane index.
+#[inline(always)]
+fn lanes(f: impl Fn(usize) -> Real) -> Lanes {
+    [f(0), f(1), f(2), f(3)]
+}
+
+/// Solves pairs `0..len` of the batch with the linear law and parameters `pp`; lanes past `len`
+/// in the last group compute on stale inputs and are not used. Compiled once more for AVX2
+/// (`multiversion` picks the clone at run time; no FMA, so the results do not change).
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+pub(super) fn solve(pp: &PairParams, b: &Batch, len: usize, dt: Real, out: &mut Solved) {
+    let groups = len.div_ceil(LANES).min(BATCH / LANES);
+    for g in 0..groups {
+        solve_group(pp, b, g * LANES, dt, out);
+    }
+}
+
+#[inline(always)]
+fn solve_group(pp: &PairParams, b: &Batch, base: usize, dt: Real, out: &mut Solved) {
+    let at = |a: &[Real; BATCH]| -> Lanes { lanes(|l| a[base + l]) };
+    let (dx, dy, dist2, rsum) = (at(&b.dx), at(&b.dy), at(&b.dist2), at(&b.rsum));
+    let (ri, rj) = (at(&b.ri), at(&b.rj));
+    let (vix, viy, wi) = (at(&b.vix), at(&b.viy), at(&b.wi));
+    let (vjx, vjy, wj) = (at(&b.vjx), at(&b.vjy), at(&b.wj));
+
+    // The pair frame (PairFrame::new).
+    let dist = lanes(|l| dist2[l].sqrt());
+    let inv = lanes(|l| 1.0 / dist[l]);
+    let nx = lanes(|l| if dist[l] > 0.0 { dx[l] * inv[l] } else { 1.0 });
+    let ny = lanes(|l| if dist[l] > 0.0 { dy[l] * inv[l] } else { 0.0 });
+    let overlap = lanes(|l| rsum[l] - dist[l]);
+    let lever_i = lanes(|l| ri[l] - 0.5 * overlap[l]);
+    let lever_j = lanes(|l| rj[l] - 0.5 * overlap[l]);
+    let arm_ix = lanes(|l| -nx[l] * lever_i[l]);
+    let arm_iy = lanes(|l| -ny[l] * lever_i[l]);
+    let arm_jx = lanes(|l| nx[l] * lever_j[l]);
+    let arm_jy = lanes(|l| ny[l] * lever_j[l]);
+    let vrx = lanes(|l| ((vix[l] + -wi[l] * arm_iy[l]) - vjx[l]) - -wj[l] * arm_jy[l]);
+    let vry = lanes(|l| ((viy[l] + wi[l] * arm_ix[l]) - vjy[l]) - wj[l] * arm_jx[l]);
+    let (tx, ty) = (lanes(|l| -ny[l]), nx);
+    let vn = lanes(|l| vrx[l] * nx[l] + vry[l] * ny[l]);
+    let vt = lanes(|l| vrx[l] * tx[l] + vry[l] * ty[l]);
+
+    // The response (contact_response with the linear law).
+    let elastic = lanes(|l| pp.kn * overlap[l]);
+    let shear_old = at(&b.shear);
+    let trial = lanes(|l| shear_old[l] - pp.ks * vt[l] * dt);
+    let limit = lanes(|l| pp.friction * elastic[l]);
+    let sliding = [0, 1, 2, 3].map(|l| trial[l].abs() > limit[l]);
+    let shear_new = lanes(|l| {
+        if sliding[l] {
+            limit[l].copysign(trial[l])
+        } else {
+            trial[l]
+        }
+    });
+    let (mi, mj) = (at(&b.mi), at(&b.mj));
+    let effective_mass = lanes(|l| mi[l] * mj[l] / (mi[l] + mj[l]));
+    let mut normal_force = elastic;
+    if pp.normal_damping > 0.0 {
+        normal_force = lanes(|l| {
+            let c = 2.0 * pp.normal_damping * (effective_mass[l] * pp.kn).sqrt();
+            normal_force[l] - c * vn[l]
+        });
+    }
+    if pp.no_tension {
+        normal_force = lanes(|l| {
+            if normal_force[l] < 0.0 {
+                0.0
+            } else {
+                normal_force[l]
+            }
+        });
+    }
+    let mut shear_force = shear_new;
+    if pp.shear_damping > 0.0 {
+        shear_force = lanes(|l| {
+            let c = 2.0 * pp.shear_damping * (effective_mass[l] * pp.ks).sqrt();
+            if sliding[l] {
+                shear_force[l]
+            } else {
+                shear_force[l] - c * vt[l]
+            }
+        });
+    }
+    let mut rolling_moment = [0.0; LANES];
+    let mut rolling_history = at(&b.rolling);
+    if pp.rolling_friction > 0.0 {
+        let rolling_radius = lanes(|l| ri[l] * rj[l] * (1.0 / rsum[l]));
+        let kr = lanes(|l| pp.ks * rolling_radius[l] * rolling_radius[l]);
+        let m_trial = lanes(|l| rolling_history[l] - kr[l] * (wi[l] - wj[l]) * dt);
+        let m_limit = lanes(|l| pp.rolling_friction * rolling_radius[l] * elastic[l]);
+        rolling_moment = lanes(|l| {
+            if m_trial[l].abs() > m_limit[l] {
+                m_limit[l].copysign(m_trial[l])
+            } else {
+                m_trial[l]
+            }
+        });
+        rolling_history = rolling_moment;
+    }
+
+    // Forces and moments (touching_pair).
+    let fx = lanes(|l| normal_force[l] * nx[l] + shear_force[l] * tx[l]);
+    let fy = lanes(|l| normal_force[l] * ny[l] + shear_force[l] * ty[l]);
+    let torque_own = lanes(|l| (arm_ix[l] * fy[l] - arm_iy[l] * fx[l]) + rolling_moment[l]);
+    let torque_other = lanes(|l| (arm_jx[l] * -fy[l] - arm_jy[l] * -fx[l]) - rolling_moment[l]);
+    for l in 0..LANES {
+        out.fx[base + l] = fx[l];
+        out.fy[base + l] = fy[l];
+        out.torque_own[base + l] = torque_own[l];
+        out.torque_other[base + l] = torque_other[l];
+        out.shear[base + l] = shear_new[l];
+        out.rolling[base + l] = rolling_history[l];
+    }
+}

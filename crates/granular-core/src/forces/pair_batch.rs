@@ -1,0 +1,417 @@
+//! The batched pair kernel, used when no energy is tracked (the hot loop of long runs and
+//! benchmarks). A chunk's touching pairs are gathered, in slot order, into structure-of-arrays
+//! batches; each batch is solved by one loop with no branch between pairs and no dependence from
+//! one pair to the next (the compiler vectorises it); the results are written back and summed
+//! per pebble in slot order. Every pair goes through the scalar kernel's own [`touching_pair`]
+//! and every sum runs in the same order, so the result is bitwise that of the scalar kernel
+//! (`tests` below checks it).
+
+use super::{linear_lanes, touching_pair, wall_contact, Ctx, Own, PairFrame, PebbleAccum};
+use crate::contact::store::{PairSlot, WallSlot};
+use crate::contact::{ContactHistory, LawKind, PairParams};
+use crate::math::{Real, Vec2};
+
+/// Pairs per batch (a multiple of the lane count).
+pub(super) const BATCH: usize = 64;
+
+/// The inputs of up to [`BATCH`] touching pairs, one array per quantity.
+pub(super) struct Batch {
+    pub(super) len: usize,
+    /// Whether every pair of the batch has the pair parameters `pair[0]`.
+    pub(super) uniform: bool,
+    pub(super) slot: [u32; BATCH],
+    pub(super) owner: [u32; BATCH],
+    pub(super) pair: [u32; BATCH],
+    pub(super) dx: [Real; BATCH],
+    pub(super) dy: [Real; BATCH],
+    pub(super) dist2: [Real; BATCH],
+    pub(super) rsum: [Real; BATCH],
+    pub(super) ri: [Real; BATCH],
+    pub(super) rj: [Real; BATCH],
+    pub(super) vix: [Real; BATCH],
+    pub(super) viy: [Real; BATCH],
+    pub(super) wi: [Real; BATCH],
+    pub(super) vjx: [Real; BATCH],
+    pub(super) vjy: [Real; BATCH],
+    pub(super) wj: [Real; BATCH],
+    pub(super) mi: [Real; BATCH],
+    pub(super) mj: [Real; BATCH],
+    pub(super) shear: [Real; BATCH],
+    pub(super) rolling: [Real; BATCH],
+}
+
+/// The results of a batch.
+pub(super) struct Solved {
+    pub(super) fx: [Real; BATCH],
+    pub(super) fy: [Real; BATCH],
+    pub(super) torque_own: [Real; BATCH],
+    pub(super) torque_other: [Real; BATCH],
+    pub(super) shear: [Real; BATCH],
+    pub(super) rolling: [Real; BATCH],
+}
+
+/// A thread's batch memory (kept between calls: no 10 kB to clear per chunk).
+struct Scratch {
+    batch: Batch,
+    solved: Solved,
+}
+
+thread_local! {
+    static SCRATCH: std::cell::RefCell<Box<Scratch>> = std::cell::RefCell::new(Box::new(Scratch {
+        batch: Batch::new(),
+        solved: Solved {
+            fx: [0.0; BATCH],
+            fy: [0.0; BATCH],
+            torque_own: [0.0; BATCH],
+            torque_other: [0.0; BATCH],
+            shear: [0.0; BATCH],
+            rolling: [0.0; BATCH],
+        },
+    }));
+}
+
+impl Batch {
+    fn new() -> Batch {
+        let zero = [0.0; BATCH];
+        Batch {
+            len: 0,
+            uniform: true,
+            slot: [0; BATCH],
+            owner: [0; BATCH],
+            pair: [0; BATCH],
+            dx: zero,
+            dy: zero,
+            dist2: zero,
+            rsum: zero,
+            ri: zero,
+            rj: zero,
+            vix: zero,
+            viy: zero,
+            wi: zero,
+            vjx: zero,
+            vjy: zero,
+            wj: zero,
+            mi: zero,
+            mj: zero,
+            shear: zero,
+            rolling: zero,
+        }
+    }
+}
+
+/// One chunk of pebbles (as [`super::chunk_forces`] without energy tracking): their pair rows
+/// in batches, then their wall rows.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub(super) fn chunk_forces_batched<const L: u8>(
+    ctx: &Ctx,
+    pair_start: &[u32],
+    wall_start: &[u32],
+    c: usize,
+    force: &mut [Vec2],
+    torque: &mut [Real],
+    pair_slots: &mut [PairSlot],
+    wall_slots: &mut [WallSlot],
+) {
+    let first = c * super::CHUNK;
+    let pair_base = pair_start[first] as usize;
+    let wall_base = wall_start[first] as usize;
+    let n_materials = ctx.materials.materials.len() as u32;
+    force.fill(Vec2::zeros());
+    torque.fill(0.0);
+    // Every pebble array resliced to one length: one bounds check per partner instead of one
+    // per array.
+    let n = ctx.p.pos.len();
+    let (pos, vel, omega) = (&ctx.p.pos[..n], &ctx.p.vel[..n], &ctx.p.omega[..n]);
+    let (radius, material, body) = (&ctx.p.radius[..n], &ctx.p.material[..n], &ctx.p.body[..n]);
+    SCRATCH.with_borrow_mut(|scratch| {
+        let Scratch { batch, solved } = &mut **scratch;
+        batch.len = 0;
+        batch.uniform = true;
+        for k in 0..force.len() {
+            let i = first + k;
+            let own = Own::of(ctx, i);
+            let rows = pair_start[i] as usize - pair_base..pair_start[i + 1] as usize - pair_base;
+            for s in rows {
+                let slot = &mut pair_slots[s];
+                let j = slot.other as usize;
+                if j >= n {
+                    continue;
+                }
+                let rj = radius[j];
+                let d = own.pos - pos[j];
+                let dist2 = d.norm_squared();
+                let rsum = own.radius + rj;
+                let touching = dist2 < rsum * rsum;
+                if !touching {
+                    // As the scalar kernel: write only what changes.
+                    if slot.torque_other != 0.0
+                        || slot.force != Vec2::zeros()
+                        || slot.history != ContactHistory::default()
+                    {
+                        slot.history = ContactHistory::default();
+                        slot.force = Vec2::zeros();
+                        slot.torque_other = 0.0;
+                    }
+                    continue;
+                }
+                let b = &mut *batch;
+                let m = b.len;
+                let pair = own.material * n_materials + material[j];
+                b.slot[m] = s as u32;
+                b.owner[m] = k as u32;
+                b.pair[m] = pair;
+                b.uniform &= pair == b.pair[0];
+                b.dx[m] = d.x;
+                b.dy[m] = d.y;
+                b.dist2[m] = dist2;
+                b.rsum[m] = rsum;
+                b.ri[m] = own.radius;
+                b.rj[m] = rj;
+                b.vix[m] = own.vel.x;
+                b.viy[m] = own.vel.y;
+                b.wi[m] = own.omega;
+                let vj = vel[j];
+                b.vjx[m] = vj.x;
+                b.vjy[m] = vj.y;
+                b.wj[m] = omega[j];
+                b.mi[m] = own.mass;
+                b.mj[m] = ctx.mass[body[j] as usize];
+                b.shear[m] = slot.history.shear_force;
+                b.rolling[m] = slot.history.rolling_moment;
+                b.len = m + 1;
+                if b.len == BATCH {
+                    flush::<L>(ctx, batch, solved, pair_slots, force, torque);
+                }
+            }
+        }
+        flush::<L>(ctx, batch, solved, pair_slots, force, torque);
+    });
+    let mut unused = PebbleAccum::default();
+    for k in 0..force.len() {
+        let i = first + k;
+        let walls = wall_start[i] as usize - wall_base..wall_start[i + 1] as usize - wall_base;
+        if walls.is_empty() {
+            continue;
+        }
+        let own = Own::of(ctx, i);
+        let (mut f, mut t) = (force[k], torque[k]);
+        for slot in &mut wall_slots[walls] {
+            wall_contact::<false, L>(ctx, &own, slot, &mut f, &mut t, &mut unused);
+        }
+        force[k] = f;
+        torque[k] = t;
+    }
+}
+
+/// Solves the batch, writes its slots and adds its forces to their pebbles (in batch order,
+/// which is slot order); empties it.
+#[inline(always)]
+fn flush<const L: u8>(
+    ctx: &Ctx,
+    batch: &mut Batch,
+    solved: &mut Solved,
+    pair_slots: &mut [PairSlot],
+    force: &mut [Vec2],
+    torque: &mut [Real],
+) {
+    let len = batch.len.min(BATCH);
+    if len == 0 {
+        return;
+    }
+    let table = &ctx.materials.pairs;
+    if batch.uniform {
+        let pp = &table[batch.pair[0] as usize];
+        if super::law::<L>(pp) == LawKind::Linear {
+            linear_lanes::solve(pp, batch, len, ctx.dt, solved);
+        } else {
+            for k in 0..len {
+                solve_one::<L>(pp, batch, k, ctx.dt, solved);
+            }
+        }
+    } else {
+        for k in 0..len {
+            solve_one::<L>(&table[batch.pair[k] as usize], batch, k, ctx.dt, solved);
+        }
+    }
+    for k in 0..len {
+        let slot = &mut pair_slots[batch.slot[k] as usize];
+        let f = Vec2::new(solved.fx[k], solved.fy[k]);
+        slot.force = f;
+        slot.torque_other = solved.torque_other[k];
+        slot.history = ContactHistory {
+            shear_force: solved.shear[k],
+            rolling_moment: solved.rolling[k],
+        };
+        let o = batch.owner[k] as usize;
+        force[o] += f;
+        torque[o] += solved.torque_own[k];
+    }
+    batch.len = 0;
+    batch.uniform = true;
+}
+
+/// Pair `k` of the batch, through the scalar kernel's definition.
+#[inline(always)]
+fn solve_one<const L: u8>(pp: &PairParams, b: &Batch, k: usize, dt: Real, out: &mut Solved) {
+    let frame = PairFrame::new(
+        Vec2::new(b.dx[k], b.dy[k]),
+        b.dist2[k],
+        b.rsum[k],
+        b.ri[k],
+        b.rj[k],
+        Vec2::new(b.vix[k], b.viy[k]),
+        b.wi[k],
+        Vec2::new(b.vjx[k], b.vjy[k]),
+        b.wj[k],
+    );
+    let mut history = ContactHistory {
+        shear_force: b.shear[k],
+        rolling_moment: b.rolling[k],
+    };
+    let (_, _, f) = touching_pair::<false, L>(
+        pp,
+        &frame,
+        b.ri[k],
+        b.rj[k],
+        b.rsum[k],
+        b.wi[k] - b.wj[k],
+        b.mi[k],
+        b.mj[k],
+        dt,
+        &mut history,
+    );
+    out.fx[k] = f.force.x;
+    out.fy[k] = f.force.y;
+    out.torque_own[k] = f.torque_own;
+    out.torque_other[k] = f.torque_other;
+    out.shear[k] = history.shear_force;
+    out.rolling[k] = history.rolling_moment;
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::pipeline::CpuPipeline;
+    use crate::prelude::*;
+
+    /// A packed bed of one grain material or two (`mixed`; every dashpot and rolling resistance
+    /// on, or both grains on the Hertz law) in a box, overlapping from the start and stirred, so that
+    /// the pair kernels see uniform and mixed batches, sliding and sticking contacts, tension
+    /// clipping and contacts that open and close.
+    fn stirred_bed(hertz: bool, no_tension: bool, mixed: bool) -> State {
+        let mut a = if hertz {
+            Material::hertz("a", 900.0, 1e7, 0.25, 0.3)
+        } else {
+            Material::linear("a", 900.0, 4e5, 1.2e5, 0.3)
+        };
+        a.normal_damping = 0.2;
+        a.shear_damping = 0.1;
+        a.rolling_friction = 0.05;
+        let b = if hertz {
+            Material::hertz("b", 1500.0, 2e7, 0.3, 0.5)
+        } else {
+            let mut b = Material::linear("b", 1500.0, 6e5, 2e5, 0.5);
+            b.normal_damping = 0.4;
+            b
+        };
+        let steel = Material::linear("steel", 0.0, 0.0, 0.0, 0.4).as_rigid();
+        let mut table = MaterialTable::new(vec![a, b, steel], vec![]).unwrap();
+        table.no_tension = no_tension;
+        let params = SimParams {
+            time_step: TimeStep::Fixed(2e-6),
+            skin: 2e-4,
+            // The batched kernel serves runs without the energy ledger.
+            track_energy: false,
+            ..SimParams::default()
+        };
+        let mut state = State::new(params, table).unwrap();
+        let wall = state
+            .walls
+            .add_body("box", Vec2::zeros(), WallMotion::fixed())
+            .unwrap();
+        let (w, h) = (0.04, 0.06);
+        for (p, q) in [
+            (Vec2::new(w, 0.0), Vec2::new(0.0, 0.0)),
+            (Vec2::new(0.0, 0.0), Vec2::new(0.0, h)),
+            (Vec2::new(w, h), Vec2::new(w, 0.0)),
+        ] {
+            state
+                .walls
+                .add_segment(wall, "side", 2, p, q, false)
+                .unwrap();
+        }
+        let mut seed: u64 = 12345;
+        let mut random = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        // Spacing 1.9 mm against radii 0.9-1.1 mm: most neighbours overlap at the start.
+        for k in 0..400 {
+            let pos = Vec2::new(
+                0.0012 + (k % 20) as f64 * 0.0019,
+                0.0012 + (k / 20) as f64 * 0.0019,
+            );
+            let radius = 0.0009 + 0.0002 * random();
+            let material = (mixed && k % 3 == 0) as u32;
+            let body = state
+                .particles
+                .add_disk(
+                    &state.materials,
+                    material,
+                    pos,
+                    radius,
+                    MassModel::Disk { thickness: 0.2 },
+                )
+                .unwrap();
+            state.particles.bodies.vel[body] = Vec2::new(random() - 0.5, random() - 0.5) * 0.4;
+            state.particles.bodies.omega[body] = (random() - 0.5) * 200.0;
+        }
+        state
+    }
+
+    fn run(mut state: State, scalar: bool, steps: u64) -> State {
+        let mut pipeline = CpuPipeline::new();
+        pipeline.scalar_kernel = scalar;
+        pipeline.step(&mut state, steps).unwrap();
+        state
+    }
+
+    /// The batched kernel gives bitwise the scalar kernel's result: same state hash (bodies,
+    /// contact histories) after 400 steps, and every slot's force bitwise equal.
+    #[test]
+    fn batched_kernel_is_bitwise_the_scalar_kernel() {
+        for (hertz, no_tension, mixed) in [
+            (false, false, false),
+            (false, true, false),
+            (false, false, true),
+            (true, false, true),
+        ] {
+            let bed = stirred_bed(hertz, no_tension, mixed);
+            let scalar = run(bed.clone(), true, 400);
+            let batched = run(bed, false, 400);
+            let touching = scalar
+                .contacts
+                .pairs
+                .slots
+                .iter()
+                .filter(|s| s.force != Vec2::zeros())
+                .count();
+            assert!(
+                touching > 500,
+                "{touching} touching pairs: the bed is not packed"
+            );
+            assert_eq!(
+                scalar.state_hash(),
+                batched.state_hash(),
+                "hertz {hertz}, no_tension {no_tension}, mixed {mixed}"
+            );
+            assert_eq!(scalar.contacts.pairs.slots, batched.contacts.pairs.slots);
+            assert_eq!(
+                scalar.particles.pebbles.force,
+                batched.particles.pebbles.force
+            );
+        }
+    }
+}
