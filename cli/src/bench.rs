@@ -78,8 +78,8 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
     out["rebuilds_in_timed_section"] = (state.contacts.rebuilds - rebuilds_before).into();
     out["stage_seconds"] = serde_json::json!({
         "neighbours": stages.neighbours,
-        "forces": stages.forces,
-        "bodies": stages.bodies,
+        "forces_and_bodies": stages.forces_and_bodies,
+        "deferred_bodies": stages.deferred_bodies,
         "walls": stages.walls,
         "bookkeeping": stages.bookkeeping,
     });

@@ -47,6 +47,7 @@ pub mod pipeline;
 pub mod presets;
 pub mod removal;
 pub mod state;
+mod sweep;
 pub mod wall;
 
 /// The names most programs need.

@@ -1,20 +1,23 @@
 //! The CPU pipeline: stateless apart from scratch memory; `step` takes the state it advances.
 //!
-//! One step: (rebuild the neighbour list if needed) -> forces into contact slots -> bodies:
-//! gather per pebble, sum, damp, leapfrog, move the pebbles -> walls: loads, motion, boundary
-//! work -> energy ledger.
+//! One step: (rebuild the neighbour list if needed) -> one sweep over chunks of bodies: forces
+//! into the contact slots of the chunk's rows, then its bodies: gather per pebble, sum, damp,
+//! leapfrog, move the pebbles (`sweep`) -> walls: loads, motion, boundary work -> energy ledger.
 
 use crate::broad_phase;
 use crate::error::{GranularError, Result};
-use crate::forces::{compute_forces, PebbleAccum, CHUNK};
-use crate::integrate::{critical_time_step, integrate_bodies, wall_stage};
+use crate::forces::{PebbleAccum, CHUNK};
+use crate::integrate::{critical_time_step, wall_stage};
 use crate::math::{deterministic_sum, Real};
 use crate::state::{State, TimeStep};
+use crate::sweep::{forces_and_bodies, NextKinematics, SweepParams};
 
 /// Scratch memory of the CPU pipeline.
 #[derive(Debug, Default)]
 pub struct CpuPipeline {
     accum: Vec<PebbleAccum>,
+    /// The pebbles' kinematics after the step being taken.
+    next: NextKinematics,
     /// Use the scalar pair kernel even without energy tracking (the batched kernel's reference).
     pub(crate) scalar_kernel: bool,
     /// Wall-clock seconds spent per stage since creation.
@@ -26,10 +29,11 @@ pub struct CpuPipeline {
 pub struct StageTimes {
     /// Neighbour-list checks and rebuilds.
     pub neighbours: f64,
-    /// Contact forces.
-    pub forces: f64,
-    /// Gather per pebble and body integration (one fused pass).
-    pub bodies: f64,
+    /// The sweep of forces and bodies, chunk by chunk (`sweep`), less its second pass.
+    pub forces_and_bodies: f64,
+    /// The sweep's second pass: the bodies of the chunks that rows of other strips refer to
+    /// (none on one thread).
+    pub deferred_bodies: f64,
     /// Walls.
     pub walls: f64,
     /// Pebble kinematics and energy sums.
@@ -140,35 +144,31 @@ impl CpuPipeline {
             broad_phase::rebuild(&mut state.contacts, &state.particles.pebbles, &state.walls);
         }
         lap(&mut times.neighbours);
-        let dt_previous = state.contacts.dt_previous;
-        compute_forces(
-            &mut state.particles.pebbles,
-            &state.particles.bodies,
-            &state.materials,
-            &state.walls,
-            &mut state.contacts,
-            dt,
-            dt_previous,
-            params.track_energy,
-            &mut self.accum,
-            !self.scalar_kernel,
-        );
-        lap(&mut times.forces);
         let kinetic_before = if params.track_energy && !state.energy.started {
             Some(kinetic(state))
         } else {
             None
         };
-        let body_energy = integrate_bodies(
-            &mut state.particles,
-            &state.contacts,
-            params.gravity,
-            params.damping,
+        let sweep = SweepParams {
+            materials: &state.materials,
+            walls: &state.walls,
+            gravity: params.gravity,
+            damping: params.damping,
             dt,
-            params.track_energy,
+            track_energy: params.track_energy,
+            batched: !self.scalar_kernel,
+        };
+        let (body_energy, second_pass_s) = forces_and_bodies(
+            &mut state.particles,
+            &mut state.contacts,
+            &sweep,
+            &mut self.accum,
+            &mut self.next,
         );
+        lap(&mut times.forces_and_bodies);
+        times.forces_and_bodies -= second_pass_s;
+        times.deferred_bodies += second_pass_s;
         state.contacts.max_displacement = body_energy.max_displacement_squared.sqrt();
-        lap(&mut times.bodies);
         let wall_work = wall_stage(
             &mut state.walls,
             &state.contacts,

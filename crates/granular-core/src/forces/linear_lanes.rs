@@ -1,5 +1,5 @@
-//! The linear contact law for a batch of touching pairs with one parameter set, four pairs at a
-//! time: every quantity is a `[f64; 4]` of lanes, so that the compiler emits packed SIMD
+//! The linear contact law for a batch of touching pairs with one parameter set, eight pairs at a
+//! time: every quantity is a `[f64; 8]` of lanes, so that the compiler emits packed SIMD
 //! (selects for the branches of the scalar kernel). The same IEEE operations as the scalar
 //! kernel ([`super::PairFrame::new`], [`super::touching_pair`], [`crate::contact::contact_response`]
 //! with [`crate::contact::law::linear`]), in the same order, lane by lane: the results are bitwise
@@ -10,19 +10,20 @@ use crate::contact::PairParams;
 use crate::math::Real;
 
 /// Lanes per group.
-const LANES: usize = 4;
+const LANES: usize = 8;
 type Lanes = [Real; LANES];
 
 /// A lane vector from a function of the lane index.
 #[inline(always)]
 fn lanes(f: impl Fn(usize) -> Real) -> Lanes {
-    [f(0), f(1), f(2), f(3)]
+    std::array::from_fn(f)
 }
 
 /// Solves pairs `0..len` of the batch with the linear law and parameters `pp`; lanes past `len`
 /// in the last group compute on stale inputs and are not used. Compiled once more for AVX2
-/// (`multiversion` picks the clone at run time; no FMA, so the results do not change).
-#[multiversion::multiversion(targets("x86_64+avx2"))]
+/// and AVX-512 (`multiversion` picks the clone at run time; no FMA, so the results do not
+/// change).
+#[multiversion::multiversion(targets("x86_64+avx512f", "x86_64+avx2"))]
 pub(super) fn solve(pp: &PairParams, b: &Batch, len: usize, dt: Real, out: &mut Solved) {
     let groups = len.div_ceil(LANES).min(BATCH / LANES);
     for g in 0..groups {
@@ -61,7 +62,7 @@ fn solve_group(pp: &PairParams, b: &Batch, base: usize, dt: Real, out: &mut Solv
     let shear_old = at(&b.shear);
     let trial = lanes(|l| shear_old[l] - pp.ks * vt[l] * dt);
     let limit = lanes(|l| pp.friction * elastic[l]);
-    let sliding = [0, 1, 2, 3].map(|l| trial[l].abs() > limit[l]);
+    let sliding: [bool; LANES] = std::array::from_fn(|l| trial[l].abs() > limit[l]);
     let shear_new = lanes(|l| {
         if sliding[l] {
             limit[l].copysign(trial[l])
@@ -120,12 +121,11 @@ fn solve_group(pp: &PairParams, b: &Batch, base: usize, dt: Real, out: &mut Solv
     let fy = lanes(|l| normal_force[l] * ny[l] + shear_force[l] * ty[l]);
     let torque_own = lanes(|l| (arm_ix[l] * fy[l] - arm_iy[l] * fx[l]) + rolling_moment[l]);
     let torque_other = lanes(|l| (arm_jx[l] * -fy[l] - arm_jy[l] * -fx[l]) - rolling_moment[l]);
-    for l in 0..LANES {
-        out.fx[base + l] = fx[l];
-        out.fy[base + l] = fy[l];
-        out.torque_own[base + l] = torque_own[l];
-        out.torque_other[base + l] = torque_other[l];
-        out.shear[base + l] = shear_new[l];
-        out.rolling[base + l] = rolling_history[l];
-    }
+    let lanes_of = base..base + LANES;
+    out.fx[lanes_of.clone()].copy_from_slice(&fx);
+    out.fy[lanes_of.clone()].copy_from_slice(&fy);
+    out.torque_own[lanes_of.clone()].copy_from_slice(&torque_own);
+    out.torque_other[lanes_of.clone()].copy_from_slice(&torque_other);
+    out.shear[lanes_of.clone()].copy_from_slice(&shear_new);
+    out.rolling[lanes_of].copy_from_slice(&rolling_history);
 }

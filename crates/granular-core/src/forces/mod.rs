@@ -1,7 +1,8 @@
 //! The force stage: every candidate pair's contact response, computed into the pair's own slot
-//! (in parallel over fixed chunks of pebbles), then gathered per pebble in partner order. No float
-//! is ever accumulated in thread-arrival order, so results are bitwise identical for any number of
-//! threads.
+//! (chunk by chunk of pebbles, see [`ForceStage`] and `crate::sweep`), then gathered per pebble in
+//! partner order by the body stage. No float is ever accumulated in thread-arrival order, so
+//! results are bitwise identical for any number of threads. Without energy tracking the pairs go
+//! through the batched kernel (`pair_batch`, `linear_lanes`), bitwise equal to the scalar one.
 
 use crate::body::{BodySet, PebbleSet};
 use crate::contact::store::{PairSlot, WallSlot};
@@ -13,12 +14,11 @@ use crate::contact::{
 use crate::math::{cross, omega_cross, perp, Real, Vec2};
 use crate::narrow_phase::wall_hit;
 use crate::wall::WallSet;
-use rayon::prelude::*;
 
 mod linear_lanes;
 mod pair_batch;
 
-/// Pebbles per parallel work item.
+/// Pebbles per block of the force stage's energy sums (fixed: the sums do not depend on threads).
 pub const CHUNK: usize = 256;
 
 /// The energy terms of one pebble's own contacts this step (energy tracking only).
@@ -36,23 +36,10 @@ pub struct PebbleAccum {
     pub damping: Real,
 }
 
-fn split_rows<'a, T>(mut slice: &'a mut [T], start: &[u32], n: usize) -> Vec<&'a mut [T]> {
-    let mut out = Vec::with_capacity(n.div_ceil(CHUNK));
-    let mut offset = 0usize;
-    for c in 0..n.div_ceil(CHUNK) {
-        let end = start[((c + 1) * CHUNK).min(n)] as usize;
-        let (head, tail) = slice.split_at_mut(end - offset);
-        out.push(head);
-        slice = tail;
-        offset = end;
-    }
-    out
-}
-
 /// Sizes the energy scratch for a step: `accum` one per pebble and the pairs' deferred work one
 /// per slot with `track_energy`; else both empty (without energy tracking the work still pending
 /// from the last step is not booked, and settling it would change no force: it is dropped).
-fn prepare_energy(
+pub(crate) fn prepare_energy(
     store: &mut ContactStore,
     accum: &mut Vec<PebbleAccum>,
     n: usize,
@@ -73,103 +60,124 @@ fn prepare_energy(
     }
 }
 
-/// Computes every contact. Each pebble's own-row sums (the forces of its pairs with larger
-/// partners and of its walls, in slot order, and their moments about the pebble centre) are
-/// written into `pebbles.force` / `pebbles.torque`, where the body stage adds the lower-triangle
-/// slots; with `track_energy`, the energy terms go into `accum` (else it is left empty).
-/// `batched`: without energy tracking, use the batched pair kernel (bitwise the same result as
-/// the scalar one, faster; the scalar one is kept for the energy terms and as its reference).
-pub fn compute_forces(
-    pebbles: &mut PebbleSet,
-    bodies: &BodySet,
-    materials: &MaterialTable,
-    walls: &WallSet,
-    store: &mut ContactStore,
-    dt: Real,
-    dt_previous: Real,
+/// The force stage of one step, applied chunk by chunk: every pair slot of a pebble's own row
+/// (partners with larger indices) and its wall slots. A chunk reads the pre-step kinematics of
+/// its pebbles and of their partners and writes only its own rows and pebbles, so chunks may run
+/// in any order and in parallel; each pebble's own-row sums (the forces of its pair and wall
+/// slots, in slot order, and their moments about its centre) go into `force` / `torque`, where
+/// the body stage adds the lower-triangle slots; with energy tracking the energy terms go into
+/// `acc` and the pairs' deferred work.
+pub(crate) struct ForceStage<'a> {
+    ctx: Ctx<'a>,
+    pair_start: &'a [u32],
+    wall_start: &'a [u32],
+    /// Kernel variant: the law of every pair of the table, or [`ANY`].
+    law: u8,
     track_energy: bool,
-    accum: &mut Vec<PebbleAccum>,
+    /// Without energy tracking, the batched pair kernel (bitwise the scalar one's result,
+    /// faster; the scalar one is kept for the energy terms and as its reference).
     batched: bool,
-) {
-    let n = pebbles.len();
-    prepare_energy(store, accum, n, track_energy);
-    let pairs = &mut store.pairs;
-    let pair_start = &pairs.start;
-    let wall_start = &store.walls.start;
-    let view = PebbleView {
-        pos: &pebbles.pos,
-        vel: &pebbles.vel,
-        omega: &pebbles.omega,
-        radius: &pebbles.radius,
-        material: &pebbles.material,
-        body: &pebbles.body,
-    };
-    let ctx = Ctx {
-        p: view,
-        mass: &bodies.mass,
-        materials,
-        walls,
-        dt,
-        dt_previous,
-    };
-    let pair_chunks = split_rows(&mut pairs.slots, pair_start, n);
-    let wall_chunks = split_rows(&mut store.walls.slots, wall_start, n);
-    let work = pebbles
-        .force
-        .par_chunks_mut(CHUNK)
-        .zip(pebbles.torque.par_chunks_mut(CHUNK))
-        .zip(pair_chunks.into_par_iter())
-        .zip(wall_chunks.into_par_iter())
-        .enumerate();
-    let single_law = |law| materials.pairs.iter().all(|p| p.law == law);
-    let l = if single_law(LawKind::Linear) {
-        LINEAR
-    } else if single_law(LawKind::HertzMindlin) {
-        HERTZ
-    } else {
-        ANY
-    };
-    macro_rules! run {
-        ($l:expr) => {
-            if track_energy {
-                let deferred_chunks = split_rows(&mut pairs.deferred, pair_start, n);
-                work.zip(accum.par_chunks_mut(CHUNK))
-                    .zip(deferred_chunks.into_par_iter())
-                    .for_each(|(((c, (((force, torque), ps), ws)), acc), ds)| {
-                        chunk_forces::<true, { $l }>(
-                            &ctx, pair_start, wall_start, c, force, torque, ps, ws, ds, acc,
-                        );
-                    });
-            } else if !batched {
-                work.for_each(|(c, (((force, torque), ps), ws))| {
+}
+
+impl<'a> ForceStage<'a> {
+    /// The stage over the pebbles `pebbles` before the step, the neighbour list's row starts
+    /// and the time steps of this and the last step.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn new(
+        pebbles: PebbleView<'a>,
+        mass: &'a [Real],
+        materials: &'a MaterialTable,
+        walls: &'a WallSet,
+        pair_start: &'a [u32],
+        wall_start: &'a [u32],
+        dt_previous: Real,
+        dt: Real,
+        track_energy: bool,
+        batched: bool,
+    ) -> Self {
+        let single_law = |law| materials.pairs.iter().all(|p| p.law == law);
+        let law = if single_law(LawKind::Linear) {
+            LINEAR
+        } else if single_law(LawKind::HertzMindlin) {
+            HERTZ
+        } else {
+            ANY
+        };
+        ForceStage {
+            ctx: Ctx {
+                p: pebbles,
+                mass,
+                materials,
+                walls,
+                dt,
+                dt_previous,
+            },
+            pair_start,
+            wall_start,
+            law,
+            track_energy,
+            batched,
+        }
+    }
+
+    /// Row starts of the pair list.
+    pub(crate) fn pair_start(&self) -> &'a [u32] {
+        self.pair_start
+    }
+
+    /// Row starts of the wall-contact list.
+    pub(crate) fn wall_start(&self) -> &'a [u32] {
+        self.wall_start
+    }
+
+    /// Pebbles `first..first + force.len()`: their pair rows (`pair_slots`, and `deferred` with
+    /// energy tracking, else empty), their wall rows, their sums and energy terms (`acc`, empty
+    /// without energy tracking).
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn chunk(
+        &self,
+        first: usize,
+        force: &mut [Vec2],
+        torque: &mut [Real],
+        pair_slots: &mut [PairSlot],
+        wall_slots: &mut [WallSlot],
+        deferred: &mut [DeferredWork],
+        acc: &mut [PebbleAccum],
+    ) {
+        let (ctx, ps, ws) = (&self.ctx, self.pair_start, self.wall_start);
+        // One kernel per law where the whole pair table uses one law (the usual case): the
+        // compiler then drops the other laws' code from the loop.
+        macro_rules! run {
+            ($l:expr) => {
+                if self.track_energy {
+                    chunk_forces::<true, { $l }>(
+                        ctx, ps, ws, first, force, torque, pair_slots, wall_slots, deferred, acc,
+                    )
+                } else if self.batched {
+                    pair_batch::chunk_forces_batched::<{ $l }>(
+                        ctx, ps, ws, first, force, torque, pair_slots, wall_slots,
+                    )
+                } else {
                     chunk_forces::<false, { $l }>(
-                        &ctx,
-                        pair_start,
-                        wall_start,
-                        c,
-                        force,
-                        torque,
+                        ctx,
                         ps,
                         ws,
+                        first,
+                        force,
+                        torque,
+                        pair_slots,
+                        wall_slots,
                         &mut [],
                         &mut [],
-                    );
-                });
-            } else {
-                work.for_each(|(c, (((force, torque), ps), ws))| {
-                    pair_batch::chunk_forces_batched::<{ $l }>(
-                        &ctx, pair_start, wall_start, c, force, torque, ps, ws,
-                    );
-                });
-            }
-        };
-    }
-    // One kernel per law where the whole pair table uses one law (the usual case): the compiler
-    // then drops the other laws' code from the loop.
-    match l {
-        LINEAR => run!(LINEAR),
-        HERTZ => run!(HERTZ),
-        _ => run!(ANY),
+                    )
+                }
+            };
+        }
+        match self.law {
+            LINEAR => run!(LINEAR),
+            HERTZ => run!(HERTZ),
+            _ => run!(ANY),
+        }
     }
 }
 
@@ -188,15 +196,21 @@ fn law<const L: u8>(p: &PairParams) -> LawKind {
     }
 }
 
-/// The pebble data the force kernels read.
+/// The pebble data the force kernels read (the kinematics before the step).
 #[derive(Clone, Copy)]
-struct PebbleView<'a> {
-    pos: &'a [Vec2],
-    vel: &'a [Vec2],
-    omega: &'a [Real],
-    radius: &'a [Real],
-    material: &'a [u32],
-    body: &'a [u32],
+pub(crate) struct PebbleView<'a> {
+    /// Centres.
+    pub pos: &'a [Vec2],
+    /// Velocities.
+    pub vel: &'a [Vec2],
+    /// Angular velocities.
+    pub omega: &'a [Real],
+    /// Radii.
+    pub radius: &'a [Real],
+    /// Material ids.
+    pub material: &'a [u32],
+    /// Owning bodies.
+    pub body: &'a [u32],
 }
 
 /// Everything the force kernels share.
@@ -241,7 +255,7 @@ fn chunk_forces<const E: bool, const L: u8>(
     ctx: &Ctx,
     pair_start: &[u32],
     wall_start: &[u32],
-    c: usize,
+    first: usize,
     force: &mut [Vec2],
     torque: &mut [Real],
     pair_slots: &mut [PairSlot],
@@ -249,7 +263,6 @@ fn chunk_forces<const E: bool, const L: u8>(
     deferred: &mut [DeferredWork],
     acc: &mut [PebbleAccum],
 ) {
-    let first = c * CHUNK;
     let pair_base = pair_start[first] as usize;
     let wall_base = wall_start[first] as usize;
     let mut unused = PebbleAccum::default();

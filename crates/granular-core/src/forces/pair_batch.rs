@@ -107,13 +107,12 @@ pub(super) fn chunk_forces_batched<const L: u8>(
     ctx: &Ctx,
     pair_start: &[u32],
     wall_start: &[u32],
-    c: usize,
+    first: usize,
     force: &mut [Vec2],
     torque: &mut [Real],
     pair_slots: &mut [PairSlot],
     wall_slots: &mut [WallSlot],
 ) {
-    let first = c * super::CHUNK;
     let pair_base = pair_start[first] as usize;
     let wall_base = wall_start[first] as usize;
     let n_materials = ctx.materials.materials.len() as u32;

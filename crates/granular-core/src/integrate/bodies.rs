@@ -2,20 +2,15 @@
 //! x(t + dt) = x(t) + v(t + dt/2) dt, the same for rotation; with PFC's local non-viscous damping
 //! F_d = -alpha |F| sign(v) per degree of freedom (Eq. B.66-B.69).
 //!
-//! One fused pass per chunk of bodies: gather each pebble's contact force (its own row's sum plus
-//! the lower-triangle slots, in partner order), sum the pebbles onto the body, damp, advance, move
-//! the pebbles with the body, and measure how far they have gone since the neighbour list was
-//! built.
+//! One pass per chunk of bodies ([`BodyStage::chunk`], driven by `crate::sweep`): gather each
+//! pebble's contact force (its own row's sum plus the lower-triangle slots, in partner order), sum
+//! the pebbles onto the body, damp, advance, move the pebbles with the body, and measure how far
+//! they have gone since the neighbour list was built.
 
-use crate::body::{Particles, DOF_ROT, DOF_X, DOF_Y};
+use crate::body::{DOF_ROT, DOF_X, DOF_Y};
 use crate::contact::store::PairSlot;
-use crate::contact::ContactStore;
 use crate::math::{cross, omega_cross, rotate, Real, Vec2};
 use crate::state::BodyDamping;
-use rayon::prelude::*;
-
-/// Bodies per parallel work item (fixed, so the energy sums do not depend on the thread count).
-const CHUNK: usize = 512;
 
 /// Energy increments of the bodies this step, and their kinetic energy after it.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -80,182 +75,128 @@ fn sign(x: Real) -> Real {
     }
 }
 
-/// Splits `slice` at the pebble boundaries of the body chunks.
-fn split_by_bodies<'a, T>(
-    mut slice: &'a mut [T],
-    pebble_start: &[u32],
-    n_bodies: usize,
-) -> Vec<&'a mut [T]> {
-    let mut out = Vec::with_capacity(n_bodies.div_ceil(CHUNK));
-    let mut offset = 0usize;
-    for c in 0..n_bodies.div_ceil(CHUNK) {
-        let end = pebble_start[((c + 1) * CHUNK).min(n_bodies)] as usize;
-        let (head, tail) = slice.split_at_mut(end - offset);
-        out.push(head);
-        slice = tail;
-        offset = end;
-    }
-    out
-}
-
-/// Gathers the pebble forces (each pebble's own-row sums, which the force stage left in
-/// `pebbles.force` / `pebbles.torque`, plus its lower-triangle slots), sums them onto their
-/// bodies, damps, advances the bodies by one step and moves their pebbles. The energy terms are
-/// only formed with `track_energy` (else they are zero); the speed and displacement maxima always.
-pub fn integrate_bodies(
-    particles: &mut Particles,
-    store: &ContactStore,
-    gravity: Vec2,
-    damping: BodyDamping,
-    dt: Real,
-    track_energy: bool,
-) -> BodyEnergy {
-    let b = &mut particles.bodies;
-    let p = &mut particles.pebbles;
-    let n = b.pos.len();
-    let alpha = damping.local;
-    let c = damping.viscous_rate;
-    let start = &b.pebble_start;
-    let pairs = &store.pairs;
-    let built = &store.pos_at_build;
-    let offsets = &p.offset;
-    let shared = Shared {
-        mass: &b.mass,
-        inertia: &b.inertia,
-        fixed: &b.fixed,
-        applied_force: &b.applied_force,
-        applied_torque: &b.applied_torque,
-        start,
-        lower_start: &pairs.lower_start,
-        lower_slot: &pairs.lower_slot,
-        slots: &pairs.slots,
-        offsets,
-        built,
-        gravity,
-        alpha,
-        viscous_rate: c,
-        dt,
-    };
-    let p_pos = split_by_bodies(&mut p.pos, start, n);
-    let p_vel = split_by_bodies(&mut p.vel, start, n);
-    let p_omega = split_by_bodies(&mut p.omega, start, n);
-    let p_force = split_by_bodies(&mut p.force, start, n);
-    let p_torque = split_by_bodies(&mut p.torque, start, n);
-    let partials: Vec<BodyEnergy> = (
-        b.pos.par_chunks_mut(CHUNK),
-        b.angle.par_chunks_mut(CHUNK),
-        b.vel.par_chunks_mut(CHUNK),
-        b.omega.par_chunks_mut(CHUNK),
-        b.force.par_chunks_mut(CHUNK),
-        b.torque.par_chunks_mut(CHUNK),
-        p_pos.into_par_iter(),
-        p_vel.into_par_iter(),
-        p_omega.into_par_iter(),
-        p_force.into_par_iter(),
-        p_torque.into_par_iter(),
-    )
-        .into_par_iter()
-        .enumerate()
-        .map(
-            |(chunk, (pos, angle, vel, omega, force, torque, pp, pv, pw, pf, pt))| {
-                let chunk_data = ChunkData {
-                    chunk,
-                    pos,
-                    angle,
-                    vel,
-                    omega,
-                    force,
-                    torque,
-                    pebble_pos: pp,
-                    pebble_vel: pv,
-                    pebble_omega: pw,
-                    pebble_force: pf,
-                    pebble_torque: pt,
-                };
-                // Every body of the chunk a single disk (the usual granular bed): the same
-                // arithmetic with the pebble loops known to run once.
-                let single = chunk_data.pebble_pos.len() == chunk_data.pos.len();
-                match (single, track_energy) {
-                    (true, false) => integrate_chunk::<true, false>(&shared, chunk_data),
-                    (true, true) => integrate_chunk::<true, true>(&shared, chunk_data),
-                    (false, false) => integrate_chunk::<false, false>(&shared, chunk_data),
-                    (false, true) => integrate_chunk::<false, true>(&shared, chunk_data),
-                }
-            },
-        )
-        .collect();
-    partials
-        .into_iter()
-        .fold(BodyEnergy::default(), |a, b| a + b)
-}
-
-/// What every chunk of the body stage reads.
-struct Shared<'a> {
-    mass: &'a [Real],
-    inertia: &'a [Real],
-    fixed: &'a [u8],
-    applied_force: &'a [Vec2],
-    applied_torque: &'a [Real],
-    start: &'a [u32],
-    lower_start: &'a [u32],
-    lower_slot: &'a [u32],
-    slots: &'a [PairSlot],
-    offsets: &'a [Vec2],
-    built: &'a [Vec2],
-    gravity: Vec2,
-    alpha: Real,
-    viscous_rate: Real,
-    dt: Real,
+/// The body stage of one step, applied chunk by chunk (after the force stage has finished every
+/// row that refers to the chunk's pebbles): gather each pebble's contact force (its own-row sums,
+/// which the force stage left in `pebbles.force` / `pebbles.torque`, plus its lower-triangle
+/// slots, in partner order), sum the pebbles onto their bodies, damp, advance, and write the
+/// pebbles' new kinematics into separate arrays (the force stage of other chunks may still read
+/// the old ones). The energy terms are only formed with `track_energy` (else they are zero); the
+/// speed and displacement maxima always.
+pub(crate) struct BodyStage<'a> {
+    /// Body masses [kg].
+    pub mass: &'a [Real],
+    /// Body moments of inertia [kg m^2].
+    pub inertia: &'a [Real],
+    /// Fixed degrees of freedom.
+    pub fixed: &'a [u8],
+    /// Applied loads.
+    pub applied_force: &'a [Vec2],
+    /// Applied moments.
+    pub applied_torque: &'a [Real],
+    /// First pebble of each body (len = bodies + 1).
+    pub pebble_start: &'a [u32],
+    /// Lower incidence of the pair list.
+    pub lower_start: &'a [u32],
+    /// Slots of the lower incidence.
+    pub lower_slot: &'a [u32],
+    /// Pebble offsets in the body frame.
+    pub offsets: &'a [Vec2],
+    /// Pebble positions before the step.
+    pub pebble_pos: &'a [Vec2],
+    /// Pebble positions when the neighbour list was built (empty before the first build).
+    pub built: &'a [Vec2],
+    /// Gravity [m/s^2].
+    pub gravity: Vec2,
+    /// Body damping.
+    pub damping: BodyDamping,
+    /// Time step [s].
+    pub dt: Real,
+    /// Whether the energy terms are formed.
+    pub track_energy: bool,
 }
 
 /// One chunk's bodies and their pebbles.
-struct ChunkData<'a> {
-    chunk: usize,
-    pos: &'a mut [Vec2],
-    angle: &'a mut [Real],
-    vel: &'a mut [Vec2],
-    omega: &'a mut [Real],
-    force: &'a mut [Vec2],
-    torque: &'a mut [Real],
-    pebble_pos: &'a mut [Vec2],
-    pebble_vel: &'a mut [Vec2],
-    pebble_omega: &'a mut [Real],
-    pebble_force: &'a mut [Vec2],
-    pebble_torque: &'a mut [Real],
+pub(crate) struct BodyChunk<'a> {
+    /// Index of the chunk's first body.
+    pub first_body: usize,
+    /// Body positions.
+    pub pos: &'a mut [Vec2],
+    /// Body angles.
+    pub angle: &'a mut [Real],
+    /// Body velocities.
+    pub vel: &'a mut [Vec2],
+    /// Body angular velocities.
+    pub omega: &'a mut [Real],
+    /// Body contact forces (output).
+    pub force: &'a mut [Vec2],
+    /// Body contact moments (output).
+    pub torque: &'a mut [Real],
+    /// Pebble forces: own-row sums in, totals out.
+    pub pebble_force: &'a mut [Vec2],
+    /// Pebble moments: own-row sums in, totals out.
+    pub pebble_torque: &'a mut [Real],
+    /// Pebble positions after the step (output).
+    pub next_pos: &'a mut [Vec2],
+    /// Pebble velocities after the step (output).
+    pub next_vel: &'a mut [Vec2],
+    /// Pebble angular velocities after the step (output).
+    pub next_omega: &'a mut [Real],
+}
+
+impl BodyStage<'_> {
+    /// Advances one chunk; `slots[s - slot_base]` must hold every lower-triangle slot `s` of
+    /// the chunk's pebbles, final for this step.
+    pub(crate) fn chunk(&self, c: BodyChunk, slots: &[PairSlot], slot_base: usize) -> BodyEnergy {
+        // Every body of the chunk a single disk (the usual granular bed): the same arithmetic
+        // with the pebble loops known to run once.
+        let single = c.next_pos.len() == c.pos.len();
+        match (single, self.track_energy) {
+            (true, false) => integrate_chunk::<true, false>(self, c, slots, slot_base),
+            (true, true) => integrate_chunk::<true, true>(self, c, slots, slot_base),
+            (false, false) => integrate_chunk::<false, false>(self, c, slots, slot_base),
+            (false, true) => integrate_chunk::<false, true>(self, c, slots, slot_base),
+        }
+    }
 }
 
 /// Gathers, damps, advances and moves one chunk of bodies. `SINGLE`: every body of the chunk
 /// has exactly one pebble (pebble k of the chunk is body k); `E`: form the energy terms.
 #[inline(always)]
-fn integrate_chunk<const SINGLE: bool, const E: bool>(sh: &Shared, c: ChunkData) -> BodyEnergy {
-    let ChunkData {
-        chunk,
+fn integrate_chunk<const SINGLE: bool, const E: bool>(
+    sh: &BodyStage,
+    c: BodyChunk,
+    slots: &[PairSlot],
+    slot_base: usize,
+) -> BodyEnergy {
+    let BodyChunk {
+        first_body,
         pos,
         angle,
         vel,
         omega,
         force,
         torque,
-        pebble_pos: pp,
-        pebble_vel: pv,
-        pebble_omega: pw,
         pebble_force: pf,
         pebble_torque: pt,
+        next_pos: pp,
+        next_vel: pv,
+        next_omega: pw,
     } = c;
-    let (gravity, alpha, c, dt) = (sh.gravity, sh.alpha, sh.viscous_rate, sh.dt);
-    let start = sh.start;
+    let (gravity, alpha, c, dt) = (sh.gravity, sh.damping.local, sh.damping.viscous_rate, sh.dt);
+    let start = sh.pebble_start;
     let mut e = BodyEnergy::default();
     let mut speed2: Real = 0.0;
     let mut displacement2: Real = 0.0;
-    let first_pebble = start[chunk * CHUNK] as usize;
+    let first_pebble = start[first_body] as usize;
     let n_local = pp.len();
+    let pebble_pos = &sh.pebble_pos[first_pebble..first_pebble + n_local];
     // The build positions of this chunk's pebbles (none before the first build).
     let built = sh
         .built
         .get(first_pebble..first_pebble + n_local)
         .unwrap_or(&[]);
     for k in 0..pos.len() {
-        let body = chunk * CHUNK + k;
+        let body = first_body + k;
         let (m, inertia, fixed) = (sh.mass[body], sh.inertia[body], sh.fixed[body]);
         let pebbles = if SINGLE {
             k..k + 1
@@ -271,14 +212,14 @@ fn integrate_chunk<const SINGLE: bool, const E: bool>(sh: &Shared, c: ChunkData)
             let mut tq = pt[local];
             let lower = sh.lower_start[q] as usize..sh.lower_start[q + 1] as usize;
             for &s in &sh.lower_slot[lower] {
-                let slot = &sh.slots[s as usize];
+                let slot = &slots[s as usize - slot_base];
                 fq -= slot.force;
                 tq += slot.torque_other;
             }
             pf[local] = fq;
             pt[local] = tq;
             f_contact += fq;
-            t_contact += cross(pp[local] - pos[k], fq) + tq;
+            t_contact += cross(pebble_pos[local] - pos[k], fq) + tq;
         }
         force[k] = f_contact;
         torque[k] = t_contact;

@@ -5,6 +5,7 @@ pub mod bodies;
 pub mod time_step;
 pub mod walls;
 
-pub use bodies::{integrate_bodies, BodyEnergy};
+pub use bodies::BodyEnergy;
+pub(crate) use bodies::{BodyChunk, BodyStage};
 pub use time_step::critical_time_step;
 pub use walls::{wall_stage, WallEnergy};

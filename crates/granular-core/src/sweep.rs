@@ -1,0 +1,370 @@
+//! The force and body stages of a step as one sweep over chunks of bodies, so that a chunk's
+//! bodies are advanced right after its contact forces, while its data is still in cache.
+//!
+//! Why it is exact: a pebble's own row holds only partners with larger indices, so the forces of
+//! chunk c read the kinematics of pebbles >= c's first pebble and write only c's rows; and the
+//! body stage of c needs the slots of the rows that refer to c's pebbles (its own rows and those
+//! of earlier pebbles). The pebbles' new kinematics go into separate arrays (swapped in after
+//! the sweep), so no force kernel ever sees a moved pebble.
+//!
+//! In parallel the chunks are cut into contiguous strips, one task each: a strip runs forces then
+//! bodies chunk after chunk, except for a chunk that a row of an earlier strip refers to (usually
+//! the strip's first); those chunks are advanced in a second pass once every strip is done. No
+//! float depends on the strips or the threads: the results are bitwise the same for any number.
+
+use crate::body::Particles;
+use crate::contact::store::{PairSlot, WallSlot};
+use crate::contact::{ContactStore, DeferredWork, MaterialTable};
+use crate::forces::{ForceStage, PebbleAccum, PebbleView};
+use crate::integrate::{BodyChunk, BodyEnergy, BodyStage};
+use crate::math::{Real, Vec2};
+use crate::state::BodyDamping;
+use crate::wall::WallSet;
+use rayon::prelude::*;
+
+/// Bodies per chunk (fixed: the energy sums run chunk by chunk).
+pub const BODY_CHUNK: usize = 256;
+
+/// The pebbles' kinematics after the step, swapped with the state's after the sweep.
+#[derive(Debug, Default)]
+pub(crate) struct NextKinematics {
+    pos: Vec<Vec2>,
+    vel: Vec<Vec2>,
+    omega: Vec<Real>,
+}
+
+/// What the sweep needs besides the particles and the contacts.
+pub(crate) struct SweepParams<'a> {
+    pub materials: &'a MaterialTable,
+    pub walls: &'a WallSet,
+    pub gravity: Vec2,
+    pub damping: BodyDamping,
+    pub dt: Real,
+    pub track_energy: bool,
+    pub batched: bool,
+}
+
+/// One strip's share of every array the sweep writes.
+struct Strip<'a> {
+    /// First and one-past-last chunk.
+    chunks: std::ops::Range<usize>,
+    pair_slots: &'a mut [PairSlot],
+    deferred: &'a mut [DeferredWork],
+    wall_slots: &'a mut [WallSlot],
+    accum: &'a mut [PebbleAccum],
+    pebble_force: &'a mut [Vec2],
+    pebble_torque: &'a mut [Real],
+    next_pos: &'a mut [Vec2],
+    next_vel: &'a mut [Vec2],
+    next_omega: &'a mut [Real],
+    pos: &'a mut [Vec2],
+    angle: &'a mut [Real],
+    vel: &'a mut [Vec2],
+    omega: &'a mut [Real],
+    force: &'a mut [Vec2],
+    torque: &'a mut [Real],
+}
+
+/// Splits `slice` into consecutive pieces at the given end offsets (ascending, relative to the
+/// slice's start; the last one its length).
+fn split_at_ends<'a, T>(mut slice: &'a mut [T], ends: &[usize]) -> Vec<&'a mut [T]> {
+    let mut out = Vec::with_capacity(ends.len());
+    let mut offset = 0;
+    for &end in ends {
+        let (head, tail) = slice.split_at_mut(end - offset);
+        out.push(head);
+        slice = tail;
+        offset = end;
+    }
+    out
+}
+
+/// Runs the force and body stages of one step; returns the bodies' energy terms and maxima, and
+/// the wall-clock seconds of the second pass.
+/// `accum` gets the force stage's energy terms per pebble (empty without energy tracking).
+pub(crate) fn forces_and_bodies(
+    particles: &mut Particles,
+    store: &mut ContactStore,
+    params: &SweepParams,
+    accum: &mut Vec<PebbleAccum>,
+    next: &mut NextKinematics,
+) -> (BodyEnergy, f64) {
+    let n_pebbles = particles.pebbles.len();
+    let n_bodies = particles.bodies.len();
+    crate::forces::prepare_energy(store, accum, n_pebbles, params.track_energy);
+    next.pos.resize(n_pebbles, Vec2::zeros());
+    next.vel.resize(n_pebbles, Vec2::zeros());
+    next.omega.resize(n_pebbles, 0.0);
+
+    let n_chunks = n_bodies.div_ceil(BODY_CHUNK);
+    let b = &mut particles.bodies;
+    let p = &mut particles.pebbles;
+    let pebble_start = &b.pebble_start;
+    // Chunk c: bodies [c B, (c + 1) B), pebbles [pebble_of_chunk[c], pebble_of_chunk[c + 1]).
+    let pebble_of_chunk: Vec<usize> = (0..=n_chunks)
+        .map(|c| pebble_start[(c * BODY_CHUNK).min(n_bodies)] as usize)
+        .collect();
+    let threads = rayon::current_num_threads();
+    let n_strips = if threads <= 1 {
+        1
+    } else {
+        (2 * threads).min(n_chunks.max(1))
+    };
+    let strip_chunk = |s: usize| s * n_chunks / n_strips;
+
+    let pairs = &mut store.pairs;
+    let (pair_start, wall_start) = (&pairs.start, &store.walls.start);
+    let (lower_start, lower_slot) = (&pairs.lower_start, &pairs.lower_slot);
+    let forces = ForceStage::new(
+        PebbleView {
+            pos: &p.pos,
+            vel: &p.vel,
+            omega: &p.omega,
+            radius: &p.radius,
+            material: &p.material,
+            body: &p.body,
+        },
+        &b.mass,
+        params.materials,
+        params.walls,
+        pair_start,
+        wall_start,
+        store.dt_previous,
+        params.dt,
+        params.track_energy,
+        params.batched,
+    );
+    let bodies = BodyStage {
+        mass: &b.mass,
+        inertia: &b.inertia,
+        fixed: &b.fixed,
+        applied_force: &b.applied_force,
+        applied_torque: &b.applied_torque,
+        pebble_start,
+        lower_start,
+        lower_slot,
+        offsets: &p.offset,
+        pebble_pos: &p.pos,
+        built: &store.pos_at_build,
+        gravity: params.gravity,
+        damping: params.damping,
+        dt: params.dt,
+        track_energy: params.track_energy,
+    };
+
+    // Cut every written array into strips.
+    let strip_ends = |of: &dyn Fn(usize) -> usize| -> Vec<usize> {
+        (1..=n_strips).map(|s| of(strip_chunk(s))).collect()
+    };
+    let pebble_ends = strip_ends(&|c| pebble_of_chunk[c]);
+    let body_ends = strip_ends(&|c| (c * BODY_CHUNK).min(n_bodies));
+    let pair_ends = strip_ends(&|c| pair_start[pebble_of_chunk[c]] as usize);
+    let wall_ends = strip_ends(&|c| wall_start[pebble_of_chunk[c]] as usize);
+    let energy = params.track_energy;
+    let none = vec![0; n_strips];
+    let strips: Vec<Strip> = {
+        let mut pair_slots = split_at_ends(&mut pairs.slots, &pair_ends).into_iter();
+        let mut deferred =
+            split_at_ends(&mut pairs.deferred, if energy { &pair_ends } else { &none }).into_iter();
+        let mut wall_slots = split_at_ends(&mut store.walls.slots, &wall_ends).into_iter();
+        let mut acc = split_at_ends(accum, if energy { &pebble_ends } else { &none }).into_iter();
+        let mut pf = split_at_ends(&mut p.force, &pebble_ends).into_iter();
+        let mut pt = split_at_ends(&mut p.torque, &pebble_ends).into_iter();
+        let mut np = split_at_ends(&mut next.pos, &pebble_ends).into_iter();
+        let mut nv = split_at_ends(&mut next.vel, &pebble_ends).into_iter();
+        let mut nw = split_at_ends(&mut next.omega, &pebble_ends).into_iter();
+        let mut pos = split_at_ends(&mut b.pos, &body_ends).into_iter();
+        let mut angle = split_at_ends(&mut b.angle, &body_ends).into_iter();
+        let mut vel = split_at_ends(&mut b.vel, &body_ends).into_iter();
+        let mut omega = split_at_ends(&mut b.omega, &body_ends).into_iter();
+        let mut force = split_at_ends(&mut b.force, &body_ends).into_iter();
+        let mut torque = split_at_ends(&mut b.torque, &body_ends).into_iter();
+        (0..n_strips)
+            .map(|s| Strip {
+                chunks: strip_chunk(s)..strip_chunk(s + 1),
+                pair_slots: pair_slots.next().unwrap(),
+                deferred: deferred.next().unwrap(),
+                wall_slots: wall_slots.next().unwrap(),
+                accum: acc.next().unwrap(),
+                pebble_force: pf.next().unwrap(),
+                pebble_torque: pt.next().unwrap(),
+                next_pos: np.next().unwrap(),
+                next_vel: nv.next().unwrap(),
+                next_omega: nw.next().unwrap(),
+                pos: pos.next().unwrap(),
+                angle: angle.next().unwrap(),
+                vel: vel.next().unwrap(),
+                omega: omega.next().unwrap(),
+                force: force.next().unwrap(),
+                torque: torque.next().unwrap(),
+            })
+            .collect()
+    };
+    let strip_results: Vec<(Vec<(usize, BodyEnergy)>, Vec<usize>)> = strips
+        .into_par_iter()
+        .map(|strip| run_strip(&forces, &bodies, strip, &pebble_of_chunk, n_bodies, energy))
+        .collect();
+    let mut energies = Vec::with_capacity(n_chunks);
+    let mut deferred_chunks = Vec::new();
+    for (done, deferred) in strip_results {
+        energies.extend(done);
+        deferred_chunks.extend(deferred);
+    }
+
+    // Second pass: the chunks that rows of an earlier strip refer to, now that every row is done.
+    let second_pass = std::time::Instant::now();
+    if !deferred_chunks.is_empty() {
+        let pebble_ranges: Vec<_> = deferred_chunks
+            .iter()
+            .map(|&c| pebble_of_chunk[c]..pebble_of_chunk[c + 1])
+            .collect();
+        let body_ranges: Vec<_> = deferred_chunks
+            .iter()
+            .map(|&c| c * BODY_CHUNK..((c + 1) * BODY_CHUNK).min(n_bodies))
+            .collect();
+        let pieces = (
+            pick(&mut b.pos, &body_ranges),
+            pick(&mut b.angle, &body_ranges),
+            pick(&mut b.vel, &body_ranges),
+            pick(&mut b.omega, &body_ranges),
+            pick(&mut b.force, &body_ranges),
+            pick(&mut b.torque, &body_ranges),
+            pick(&mut p.force, &pebble_ranges),
+            pick(&mut p.torque, &pebble_ranges),
+            pick(&mut next.pos, &pebble_ranges),
+            pick(&mut next.vel, &pebble_ranges),
+            pick(&mut next.omega, &pebble_ranges),
+        );
+        let slots = &pairs.slots;
+        let late: Vec<(usize, BodyEnergy)> = (
+            deferred_chunks.clone(),
+            pieces.0,
+            pieces.1,
+            pieces.2,
+            pieces.3,
+            pieces.4,
+            pieces.5,
+            pieces.6,
+            pieces.7,
+            pieces.8,
+            pieces.9,
+            pieces.10,
+        )
+            .into_par_iter()
+            .map(
+                |(c, pos, angle, vel, omega, force, torque, pf, pt, np, nv, nw)| {
+                    let chunk = BodyChunk {
+                        first_body: c * BODY_CHUNK,
+                        pos,
+                        angle,
+                        vel,
+                        omega,
+                        force,
+                        torque,
+                        pebble_force: pf,
+                        pebble_torque: pt,
+                        next_pos: np,
+                        next_vel: nv,
+                        next_omega: nw,
+                    };
+                    (c, bodies.chunk(chunk, slots, 0))
+                },
+            )
+            .collect();
+        energies.extend(late);
+        energies.sort_by_key(|e| e.0);
+    }
+    let second_pass_s = second_pass.elapsed().as_secs_f64();
+    std::mem::swap(&mut p.pos, &mut next.pos);
+    std::mem::swap(&mut p.vel, &mut next.vel);
+    std::mem::swap(&mut p.omega, &mut next.omega);
+    // In chunk order: the sums do not depend on the strips.
+    let energy = energies
+        .into_iter()
+        .fold(BodyEnergy::default(), |a, (_, e)| a + e);
+    (energy, second_pass_s)
+}
+
+/// The pieces of `slice` at the given ascending, disjoint ranges.
+fn pick<'a, T>(mut slice: &'a mut [T], ranges: &[std::ops::Range<usize>]) -> Vec<&'a mut [T]> {
+    let mut out = Vec::with_capacity(ranges.len());
+    let mut offset = 0;
+    for r in ranges {
+        let rest = std::mem::take(&mut slice);
+        let (_, tail) = rest.split_at_mut(r.start - offset);
+        let (piece, tail) = tail.split_at_mut(r.end - r.start);
+        out.push(piece);
+        slice = tail;
+        offset = r.end;
+    }
+    out
+}
+
+/// One strip: forces then bodies chunk by chunk; returns the advanced chunks with their energy
+/// terms and the chunks left for the second pass (a row of an earlier strip refers to them).
+fn run_strip(
+    forces: &ForceStage,
+    bodies: &BodyStage,
+    st: Strip,
+    pebble_of_chunk: &[usize],
+    n_bodies: usize,
+    energy: bool,
+) -> (Vec<(usize, BodyEnergy)>, Vec<usize>) {
+    let first_chunk = st.chunks.start;
+    let p0 = pebble_of_chunk[first_chunk];
+    let b0 = first_chunk * BODY_CHUNK;
+    let (pair_start, wall_start) = (forces.pair_start(), forces.wall_start());
+    let (s0, w0) = (pair_start[p0] as usize, wall_start[p0] as usize);
+    let mut done = Vec::with_capacity(st.chunks.len());
+    let mut left = Vec::new();
+    for c in st.chunks.clone() {
+        let (pa, pb) = (pebble_of_chunk[c], pebble_of_chunk[c + 1]);
+        let rows = pair_start[pa] as usize - s0..pair_start[pb] as usize - s0;
+        let walls = wall_start[pa] as usize - w0..wall_start[pb] as usize - w0;
+        let pebbles = pa - p0..pb - p0;
+        forces.chunk(
+            pa,
+            &mut st.pebble_force[pebbles.clone()],
+            &mut st.pebble_torque[pebbles.clone()],
+            &mut st.pair_slots[rows.clone()],
+            &mut st.wall_slots[walls],
+            if energy {
+                &mut st.deferred[rows]
+            } else {
+                &mut []
+            },
+            if energy {
+                &mut st.accum[pebbles.clone()]
+            } else {
+                &mut []
+            },
+        );
+        // The lowest slot that refers to the chunk's pebbles (slots ascend with their rows).
+        let (lower_start, lower_slot) = (bodies.lower_start, bodies.lower_slot);
+        let lowest = (pa..pb)
+            .filter(|&q| lower_start[q] < lower_start[q + 1])
+            .map(|q| lower_slot[lower_start[q] as usize] as usize)
+            .min();
+        if lowest.is_some_and(|s| s < s0) {
+            left.push(c);
+            continue;
+        }
+        let body_range = c * BODY_CHUNK - b0..((c + 1) * BODY_CHUNK).min(n_bodies) - b0;
+        let chunk = BodyChunk {
+            first_body: c * BODY_CHUNK,
+            pos: &mut st.pos[body_range.clone()],
+            angle: &mut st.angle[body_range.clone()],
+            vel: &mut st.vel[body_range.clone()],
+            omega: &mut st.omega[body_range.clone()],
+            force: &mut st.force[body_range.clone()],
+            torque: &mut st.torque[body_range],
+            pebble_force: &mut st.pebble_force[pebbles.clone()],
+            pebble_torque: &mut st.pebble_torque[pebbles.clone()],
+            next_pos: &mut st.next_pos[pebbles.clone()],
+            next_vel: &mut st.next_vel[pebbles.clone()],
+            next_omega: &mut st.next_omega[pebbles],
+        };
+        done.push((c, bodies.chunk(chunk, st.pair_slots, s0)));
+    }
+    (done, left)
+}
