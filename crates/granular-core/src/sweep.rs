@@ -105,11 +105,7 @@ pub(crate) fn forces_and_bodies(
         .map(|c| pebble_start[(c * BODY_CHUNK).min(n_bodies)] as usize)
         .collect();
     let threads = rayon::current_num_threads();
-    let n_strips = if threads <= 1 {
-        1
-    } else {
-        (2 * threads).min(n_chunks.max(1))
-    };
+    let n_strips = threads.clamp(1, n_chunks.max(1));
     let strip_chunk = |s: usize| s * n_chunks / n_strips;
 
     let pairs = &mut store.pairs;
