@@ -71,6 +71,21 @@ fn results_are_bitwise_identical_for_1_2_and_4_threads() {
     assert_ne!(hashes[0], state.state_hash());
 }
 
+/// The same without the energy ledger: the batched pair kernel, and the sweep's strips (640
+/// bodies = 3 chunks: at 2 and 4 threads chunks 1 and 2 are left to the second pass).
+#[test]
+fn results_without_the_energy_ledger_are_bitwise_identical_for_1_2_and_4_threads() {
+    let mut state = mixed_bed();
+    state.params.track_energy = false;
+    let hashes: Vec<u64> = [1, 2, 4]
+        .iter()
+        .map(|&t| run_cpu(&state, t, 3_000).state_hash())
+        .collect();
+    assert_eq!(hashes[0], hashes[1], "1 vs 2 threads");
+    assert_eq!(hashes[0], hashes[2], "1 vs 4 threads");
+    assert_ne!(hashes[0], state.state_hash());
+}
+
 #[test]
 fn checkpoint_restart_equals_an_uninterrupted_run() {
     let state = mixed_bed();
