@@ -58,17 +58,21 @@ fn mixed_bed() -> State {
     state
 }
 
-#[test]
-fn results_are_bitwise_identical_for_1_2_and_4_threads() {
-    let state = mixed_bed();
+/// Runs `state` 3,000 steps on 1, 2 and 4 threads and asserts equal state hashes (and that the
+/// run did something).
+fn assert_bitwise_for_1_2_and_4_threads(state: &State) {
     let hashes: Vec<u64> = [1, 2, 4]
         .iter()
-        .map(|&t| run_cpu(&state, t, 3_000).state_hash())
+        .map(|&t| run_cpu(state, t, 3_000).state_hash())
         .collect();
     assert_eq!(hashes[0], hashes[1], "1 vs 2 threads");
     assert_eq!(hashes[0], hashes[2], "1 vs 4 threads");
-    // And the run did something.
     assert_ne!(hashes[0], state.state_hash());
+}
+
+#[test]
+fn results_are_bitwise_identical_for_1_2_and_4_threads() {
+    assert_bitwise_for_1_2_and_4_threads(&mixed_bed());
 }
 
 /// The same without the energy ledger: the batched pair kernel, and the sweep's strips (640
@@ -77,13 +81,7 @@ fn results_are_bitwise_identical_for_1_2_and_4_threads() {
 fn results_without_the_energy_ledger_are_bitwise_identical_for_1_2_and_4_threads() {
     let mut state = mixed_bed();
     state.params.track_energy = false;
-    let hashes: Vec<u64> = [1, 2, 4]
-        .iter()
-        .map(|&t| run_cpu(&state, t, 3_000).state_hash())
-        .collect();
-    assert_eq!(hashes[0], hashes[1], "1 vs 2 threads");
-    assert_eq!(hashes[0], hashes[2], "1 vs 4 threads");
-    assert_ne!(hashes[0], state.state_hash());
+    assert_bitwise_for_1_2_and_4_threads(&state);
 }
 
 #[test]
