@@ -92,6 +92,9 @@ pub(crate) fn forces_and_bodies(
     let n_pebbles = particles.pebbles.len();
     let n_bodies = particles.bodies.len();
     crate::forces::prepare_energy(store, accum, n_pebbles, params.track_energy);
+    if n_bodies == 0 {
+        return (BodyEnergy::default(), 0.0);
+    }
     next.pos.resize(n_pebbles, Vec2::zeros());
     next.vel.resize(n_pebbles, Vec2::zeros());
     next.omega.resize(n_pebbles, 0.0);
