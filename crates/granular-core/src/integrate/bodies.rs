@@ -147,8 +147,9 @@ impl BodyStage<'_> {
     /// Advances one chunk; `slots[s - slot_base]` must hold every lower-triangle slot `s` of
     /// the chunk's pebbles, final for this step.
     pub(crate) fn chunk(&self, c: BodyChunk, slots: &[PairSlot], slot_base: usize) -> BodyEnergy {
-        // Every body of the chunk a single disk (the usual granular bed): the same arithmetic
-        // with the pebble loops known to run once.
+        // Every body of the chunk a single disk (the usual granular bed; as many pebbles as
+        // bodies means that, since every body has at least one: a clump without disks is
+        // refused): the same arithmetic with the pebble loops known to run once.
         let single = c.next_pos.len() == c.pos.len();
         match (single, self.track_energy) {
             (true, false) => integrate_chunk::<true, false>(self, c, slots, slot_base),
