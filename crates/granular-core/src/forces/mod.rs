@@ -314,6 +314,20 @@ fn row_forces<const E: bool, const L: u8>(
     (f, t)
 }
 
+/// A candidate pair that does not touch (any more): no history, force or moment. Written only
+/// where something changes: most candidate pairs stay apart for many steps.
+#[inline(always)]
+pub(crate) fn clear_apart(slot: &mut PairSlot) {
+    if slot.torque_other != 0.0
+        || slot.force != Vec2::zeros()
+        || slot.history != ContactHistory::default()
+    {
+        slot.history = ContactHistory::default();
+        slot.force = Vec2::zeros();
+        slot.torque_other = 0.0;
+    }
+}
+
 #[inline(always)]
 fn pair_contact<const E: bool, const L: u8>(
     ctx: &Ctx,
@@ -333,15 +347,7 @@ fn pair_contact<const E: bool, const L: u8>(
     let touching = dist2 < rsum * rsum;
     let pending = E && deferred.active;
     if !touching && !pending {
-        // Write only what changes: most candidate pairs stay apart for many steps.
-        if slot.torque_other != 0.0
-            || slot.force != Vec2::zeros()
-            || slot.history != ContactHistory::default()
-        {
-            slot.history = ContactHistory::default();
-            slot.force = Vec2::zeros();
-            slot.torque_other = 0.0;
-        }
+        clear_apart(slot);
         return;
     }
     let frame = PairFrame::new(
@@ -363,9 +369,7 @@ fn pair_contact<const E: bool, const L: u8>(
         deferred.active = false;
     }
     if !touching {
-        slot.history = ContactHistory::default();
-        slot.force = Vec2::zeros();
-        slot.torque_other = 0.0;
+        clear_apart(slot);
         return;
     }
     let pp = ctx.materials.pair(own.material, p.material[j]);

@@ -6,7 +6,9 @@
 //! and every sum runs in the same order, so the result is bitwise that of the scalar kernel
 //! (`tests` below checks it).
 
-use super::{linear_lanes, touching_pair, wall_contact, Ctx, Own, PairFrame, PebbleAccum};
+use super::{
+    clear_apart, linear_lanes, touching_pair, wall_contact, Ctx, Own, PairFrame, PebbleAccum,
+};
 use crate::contact::store::{PairSlot, WallSlot};
 use crate::contact::{ContactHistory, LawKind, PairParams};
 use crate::math::{Real, Vec2};
@@ -118,8 +120,8 @@ pub(super) fn chunk_forces_batched<const L: u8>(
     let n_materials = ctx.materials.materials.len() as u32;
     force.fill(Vec2::zeros());
     torque.fill(0.0);
-    // Every pebble array resliced to one length: one bounds check per partner instead of one
-    // per array.
+    // Every pebble array resliced to one length: after the first index of a partner the
+    // compiler knows it is in bounds for the others.
     let n = ctx.p.pos.len();
     let (pos, vel, omega) = (&ctx.p.pos[..n], &ctx.p.vel[..n], &ctx.p.omega[..n]);
     let (radius, material, body) = (&ctx.p.radius[..n], &ctx.p.material[..n], &ctx.p.body[..n]);
@@ -134,24 +136,13 @@ pub(super) fn chunk_forces_batched<const L: u8>(
             for s in rows {
                 let slot = &mut pair_slots[s];
                 let j = slot.other as usize;
-                if j >= n {
-                    continue;
-                }
                 let rj = radius[j];
                 let d = own.pos - pos[j];
                 let dist2 = d.norm_squared();
                 let rsum = own.radius + rj;
                 let touching = dist2 < rsum * rsum;
                 if !touching {
-                    // As the scalar kernel: write only what changes.
-                    if slot.torque_other != 0.0
-                        || slot.force != Vec2::zeros()
-                        || slot.history != ContactHistory::default()
-                    {
-                        slot.history = ContactHistory::default();
-                        slot.force = Vec2::zeros();
-                        slot.torque_other = 0.0;
-                    }
+                    clear_apart(slot);
                     continue;
                 }
                 let b = &mut *batch;
