@@ -75,8 +75,8 @@ fn results_are_bitwise_identical_for_1_2_and_4_threads() {
     assert_bitwise_for_1_2_and_4_threads(&mixed_bed());
 }
 
-/// The same without the energy ledger: the batched pair kernel, and the sweep's strips (640
-/// bodies = 3 chunks: at 2 and 4 threads chunks 1 and 2 are left to the second pass).
+/// The same without the energy ledger (the batched kernel's other variant), and the sweep's
+/// strips (640 bodies = 3 chunks: at 2 and 4 threads chunks 1 and 2 are left to the second pass).
 #[test]
 fn results_without_the_energy_ledger_are_bitwise_identical_for_1_2_and_4_threads() {
     let mut state = mixed_bed();

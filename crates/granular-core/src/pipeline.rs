@@ -18,7 +18,7 @@ pub struct CpuPipeline {
     accum: Vec<PebbleAccum>,
     /// The pebbles' kinematics after the step being taken.
     next: NextKinematics,
-    /// Use the scalar pair kernel even without energy tracking (the batched kernel's reference).
+    /// Use the scalar pair kernel (the batched kernel's reference) instead of the batched one.
     pub(crate) scalar_kernel: bool,
     /// Wall-clock seconds spent per stage since creation.
     pub stage_times: StageTimes,

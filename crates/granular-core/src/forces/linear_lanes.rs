@@ -2,8 +2,10 @@
 //! time: every quantity is a `[f64; 8]` of lanes, so that the compiler emits packed SIMD
 //! (selects for the branches of the scalar kernel). The same IEEE operations as the scalar
 //! kernel ([`super::PairFrame::new`], [`super::touching_pair`], [`crate::contact::contact_response`]
-//! with [`crate::contact::law::linear`]), in the same order, lane by lane: the results are bitwise
-//! those of the scalar kernel (no fused multiply-add; `pair_batch`'s tests check it).
+//! with [`crate::contact::law::linear`], and with the energy ledger
+//! [`crate::contact::DeferredWork`]'s record and settle), in the same order, lane by lane: the
+//! results are bitwise those of the scalar kernel (no fused multiply-add; `pair_batch`'s tests
+//! check it).
 
 use super::pair_batch::{Batch, Solved, BATCH};
 use crate::contact::PairParams;
@@ -19,20 +21,60 @@ fn lanes(f: impl Fn(usize) -> Real) -> Lanes {
     std::array::from_fn(f)
 }
 
-/// Solves pairs `0..len` of the batch with the linear law and parameters `pp`; lanes past `len`
-/// in the last group compute on stale inputs and are not used. Compiled once more for AVX2
-/// and AVX-512 (`multiversion` picks the clone at run time; no FMA, so the results do not
-/// change).
+/// Solves pairs `0..len` of the batch with the linear law and parameters `pp`, with the energy
+/// terms if `E`; lanes past `len` in the last group, and pairs in the batch only to settle
+/// their work, compute on stale inputs and are not used.
+#[inline(always)]
+pub(super) fn solve<const E: bool>(
+    pp: &PairParams,
+    b: &Batch,
+    len: usize,
+    dt: Real,
+    dt_previous: Real,
+    out: &mut Solved,
+) {
+    if E {
+        solve_with_energy(pp, b, len, dt, dt_previous, out)
+    } else {
+        solve_forces(pp, b, len, dt, out)
+    }
+}
+
+/// [`solve`] without the energy terms. Compiled once more for AVX2 and AVX-512 (`multiversion`
+/// picks the clone at run time; no FMA, so the results do not change).
 #[multiversion::multiversion(targets("x86_64+avx512f", "x86_64+avx2"))]
-pub(super) fn solve(pp: &PairParams, b: &Batch, len: usize, dt: Real, out: &mut Solved) {
+fn solve_forces(pp: &PairParams, b: &Batch, len: usize, dt: Real, out: &mut Solved) {
     let groups = len.div_ceil(LANES).min(BATCH / LANES);
     for g in 0..groups {
-        solve_group(pp, b, g * LANES, dt, out);
+        solve_group::<false>(pp, b, g * LANES, dt, 0.0, out);
+    }
+}
+
+/// [`solve`] with the energy terms (compiled as [`solve_forces`]).
+#[multiversion::multiversion(targets("x86_64+avx512f", "x86_64+avx2"))]
+fn solve_with_energy(
+    pp: &PairParams,
+    b: &Batch,
+    len: usize,
+    dt: Real,
+    dt_previous: Real,
+    out: &mut Solved,
+) {
+    let groups = len.div_ceil(LANES).min(BATCH / LANES);
+    for g in 0..groups {
+        solve_group::<true>(pp, b, g * LANES, dt, dt_previous, out);
     }
 }
 
 #[inline(always)]
-fn solve_group(pp: &PairParams, b: &Batch, base: usize, dt: Real, out: &mut Solved) {
+fn solve_group<const E: bool>(
+    pp: &PairParams,
+    b: &Batch,
+    base: usize,
+    dt: Real,
+    dt_previous: Real,
+    out: &mut Solved,
+) {
     let at = |a: &[Real; BATCH]| -> Lanes { lanes(|l| a[base + l]) };
     let (dx, dy, dist2, rsum) = (at(&b.dx), at(&b.dy), at(&b.dist2), at(&b.rsum));
     let (ri, rj) = (at(&b.ri), at(&b.rj));
@@ -100,10 +142,13 @@ fn solve_group(pp: &PairParams, b: &Batch, base: usize, dt: Real, out: &mut Solv
         });
     }
     let mut rolling_moment = [0.0; LANES];
-    let mut rolling_history = at(&b.rolling);
+    let rolling_old = at(&b.rolling);
+    let mut rolling_history = rolling_old;
+    // The rolling stiffness (0 without rolling resistance, as the scalar response reports it).
+    let mut kr = [0.0; LANES];
     if pp.rolling_friction > 0.0 {
         let rolling_radius = lanes(|l| ri[l] * rj[l] * (1.0 / rsum[l]));
-        let kr = lanes(|l| pp.ks * rolling_radius[l] * rolling_radius[l]);
+        kr = lanes(|l| pp.ks * rolling_radius[l] * rolling_radius[l]);
         let m_trial = lanes(|l| rolling_history[l] - kr[l] * (wi[l] - wj[l]) * dt);
         let m_limit = lanes(|l| pp.rolling_friction * rolling_radius[l] * elastic[l]);
         rolling_moment = lanes(|l| {
@@ -127,5 +172,62 @@ fn solve_group(pp: &PairParams, b: &Batch, base: usize, dt: Real, out: &mut Solv
     out.torque_own[lanes_of.clone()].copy_from_slice(&torque_own);
     out.torque_other[lanes_of.clone()].copy_from_slice(&torque_other);
     out.shear[lanes_of.clone()].copy_from_slice(&shear_new);
-    out.rolling[lanes_of].copy_from_slice(&rolling_history);
+    out.rolling[lanes_of.clone()].copy_from_slice(&rolling_history);
+    if !E {
+        return;
+    }
+
+    // The energy terms (contact_response's strain energy, DeferredWork::settle and ::record).
+    let spin = lanes(|l| wi[l] - wj[l]);
+    let half_previous = 0.5 * dt_previous;
+    let (deferred_normal, deferred_shear) = (at(&b.deferred_normal), at(&b.deferred_shear));
+    let settle_damping =
+        lanes(|l| -(deferred_normal[l] * vn[l] + deferred_shear[l] * vt[l]) * half_previous);
+    let settle_friction =
+        lanes(|l| -(shear_old[l] * vt[l] + rolling_old[l] * spin[l]) * half_previous);
+    let strain_normal = lanes(|l| 0.5 * elastic[l] * overlap[l]);
+    let mut strain = strain_normal;
+    if pp.ks > 0.0 {
+        strain = lanes(|l| strain[l] + 0.5 * shear_new[l] * shear_new[l] / pp.ks);
+    }
+    if pp.rolling_friction > 0.0 {
+        strain = lanes(|l| {
+            if kr[l] > 0.0 {
+                strain[l] + 0.5 * rolling_moment[l] * rolling_moment[l] / kr[l]
+            } else {
+                strain[l]
+            }
+        });
+    }
+    let damping_normal = lanes(|l| normal_force[l] - elastic[l]);
+    let damping_shear = lanes(|l| shear_force[l] - shear_new[l]);
+    let half = 0.5 * dt;
+    let record_damping = lanes(|l| -(damping_normal[l] * vn[l] + damping_shear[l] * vt[l]) * half);
+    let mut record_friction = lanes(|l| -shear_new[l] * vt[l] * half);
+    if pp.ks > 0.0 {
+        record_friction = lanes(|l| {
+            record_friction[l]
+                - (shear_new[l] * shear_new[l] - shear_old[l] * shear_old[l]) / (2.0 * pp.ks)
+        });
+    }
+    if pp.rolling_friction > 0.0 {
+        record_friction = lanes(|l| {
+            if kr[l] > 0.0 {
+                let m = rolling_moment[l];
+                let m_old = rolling_old[l];
+                record_friction[l] + (-m * spin[l] * half - (m * m - m_old * m_old) / (2.0 * kr[l]))
+            } else {
+                record_friction[l]
+            }
+        });
+    }
+    let strain_shear = lanes(|l| strain[l] - strain_normal[l]);
+    out.settle_friction[lanes_of.clone()].copy_from_slice(&settle_friction);
+    out.settle_damping[lanes_of.clone()].copy_from_slice(&settle_damping);
+    out.record_friction[lanes_of.clone()].copy_from_slice(&record_friction);
+    out.record_damping[lanes_of.clone()].copy_from_slice(&record_damping);
+    out.damping_normal[lanes_of.clone()].copy_from_slice(&damping_normal);
+    out.damping_shear[lanes_of.clone()].copy_from_slice(&damping_shear);
+    out.strain_normal[lanes_of.clone()].copy_from_slice(&strain_normal);
+    out.strain_shear[lanes_of].copy_from_slice(&strain_shear);
 }

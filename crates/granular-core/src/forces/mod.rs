@@ -1,8 +1,9 @@
 //! The force stage: every candidate pair's contact response, computed into the pair's own slot
 //! (chunk by chunk of pebbles, see [`ForceStage`] and `crate::sweep`), then gathered per pebble in
 //! partner order by the body stage. No float is ever accumulated in thread-arrival order, so
-//! results are bitwise identical for any number of threads. Without energy tracking the pairs go
-//! through the batched kernel (`pair_batch`, `linear_lanes`), bitwise equal to the scalar one.
+//! results are bitwise identical for any number of threads. The pairs go through the batched
+//! kernel (`pair_batch`, `linear_lanes`; with or without the energy ledger), bitwise equal to the
+//! scalar one, which is kept as its reference.
 
 use crate::body::{BodySet, PebbleSet};
 use crate::contact::store::{PairSlot, WallSlot};
@@ -74,8 +75,8 @@ pub(crate) struct ForceStage<'a> {
     /// Kernel variant: the law of every pair of the table, or [`ANY`].
     law: u8,
     track_energy: bool,
-    /// Without energy tracking, the batched pair kernel (bitwise the scalar one's result,
-    /// faster; the scalar one is kept for the energy terms and as its reference).
+    /// The batched pair kernel (bitwise the scalar one's result, faster; the scalar one is
+    /// kept as its reference).
     batched: bool,
 }
 
@@ -149,27 +150,19 @@ impl<'a> ForceStage<'a> {
         // compiler then drops the other laws' code from the loop.
         macro_rules! run {
             ($l:expr) => {
-                if self.track_energy {
-                    chunk_forces::<true, { $l }>(
+                match (self.batched, self.track_energy) {
+                    (true, true) => pair_batch::chunk_forces_batched::<true, { $l }>(
                         ctx, ps, ws, first, force, torque, pair_slots, wall_slots, deferred, acc,
-                    )
-                } else if self.batched {
-                    pair_batch::chunk_forces_batched::<{ $l }>(
-                        ctx, ps, ws, first, force, torque, pair_slots, wall_slots,
-                    )
-                } else {
-                    chunk_forces::<false, { $l }>(
-                        ctx,
-                        ps,
-                        ws,
-                        first,
-                        force,
-                        torque,
-                        pair_slots,
-                        wall_slots,
-                        &mut [],
-                        &mut [],
-                    )
+                    ),
+                    (true, false) => pair_batch::chunk_forces_batched::<false, { $l }>(
+                        ctx, ps, ws, first, force, torque, pair_slots, wall_slots, deferred, acc,
+                    ),
+                    (false, true) => chunk_forces::<true, { $l }>(
+                        ctx, ps, ws, first, force, torque, pair_slots, wall_slots, deferred, acc,
+                    ),
+                    (false, false) => chunk_forces::<false, { $l }>(
+                        ctx, ps, ws, first, force, torque, pair_slots, wall_slots, deferred, acc,
+                    ),
                 }
             };
         }

@@ -1,16 +1,17 @@
-//! The batched pair kernel, used when no energy is tracked (the hot loop of long runs and
-//! benchmarks). A chunk's touching pairs are gathered, in slot order, into structure-of-arrays
-//! batches; each batch is solved by one loop with no branch between pairs and no dependence from
-//! one pair to the next (the compiler vectorises it); the results are written back and summed
-//! per pebble in slot order. Every pair goes through the scalar kernel's own [`touching_pair`]
-//! and every sum runs in the same order, so the result is bitwise that of the scalar kernel
-//! (`tests` below checks it).
+//! The batched pair kernel (the hot loop of long runs and benchmarks). A chunk's touching pairs
+//! are gathered, in slot order, into structure-of-arrays batches; each batch is solved by one
+//! loop with no branch between pairs and no dependence from one pair to the next (the compiler
+//! vectorises it); the results are written back and summed per pebble in slot order. Every pair
+//! goes through the scalar kernel's own [`touching_pair`] (and, with the energy ledger,
+//! [`DeferredWork`]'s record and settle) and every sum runs in the same order - a pair that has
+//! just come apart but still owes last step's work takes its place in the batch to settle it -
+//! so the result is bitwise that of the scalar kernel (`tests` below checks it).
 
 use super::{
     clear_apart, linear_lanes, touching_pair, wall_contact, Ctx, Own, PairFrame, PebbleAccum,
 };
 use crate::contact::store::{PairSlot, WallSlot};
-use crate::contact::{ContactHistory, LawKind, PairParams};
+use crate::contact::{ContactHistory, DeferredWork, LawKind, PairParams};
 use crate::math::{Real, Vec2};
 
 /// Pairs per batch (a multiple of the lane count).
@@ -19,8 +20,12 @@ pub(super) const BATCH: usize = 64;
 /// The inputs of up to [`BATCH`] touching pairs, one array per quantity.
 pub(super) struct Batch {
     pub(super) len: usize,
-    /// Whether every pair of the batch has the pair parameters `pair[0]`.
+    /// Whether every touching pair of the batch has the pair parameters `first_pair`.
     pub(super) uniform: bool,
+    /// Whether the batch holds a touching pair.
+    pub(super) any_touching: bool,
+    /// The pair parameters of its first touching pair.
+    pub(super) first_pair: u32,
     pub(super) slot: [u32; BATCH],
     pub(super) owner: [u32; BATCH],
     pub(super) pair: [u32; BATCH],
@@ -40,6 +45,16 @@ pub(super) struct Batch {
     pub(super) mj: [Real; BATCH],
     pub(super) shear: [Real; BATCH],
     pub(super) rolling: [Real; BATCH],
+    /// Energy ledger only: the pair has last step's work to settle ...
+    pub(super) pending: [bool; BATCH],
+    /// ... and no longer touches (it is in the batch only for that, with the work below).
+    pub(super) settle_only: [bool; BATCH],
+    /// Last step's normal and shear dashpot forces (pending pairs).
+    pub(super) deferred_normal: [Real; BATCH],
+    pub(super) deferred_shear: [Real; BATCH],
+    /// The settled friction and dashpot work of a `settle_only` pair.
+    pub(super) apart_friction: [Real; BATCH],
+    pub(super) apart_damping: [Real; BATCH],
 }
 
 /// The results of a batch.
@@ -50,6 +65,18 @@ pub(super) struct Solved {
     pub(super) torque_other: [Real; BATCH],
     pub(super) shear: [Real; BATCH],
     pub(super) rolling: [Real; BATCH],
+    /// Energy ledger only: last step's work settled now (pending pairs) ...
+    pub(super) settle_friction: [Real; BATCH],
+    pub(super) settle_damping: [Real; BATCH],
+    /// ... this step's work known now ...
+    pub(super) record_friction: [Real; BATCH],
+    pub(super) record_damping: [Real; BATCH],
+    /// ... the dashpot forces whose work the next step settles ...
+    pub(super) damping_normal: [Real; BATCH],
+    pub(super) damping_shear: [Real; BATCH],
+    /// ... and the strain energy, normal and shear plus rolling.
+    pub(super) strain_normal: [Real; BATCH],
+    pub(super) strain_shear: [Real; BATCH],
 }
 
 /// A thread's batch memory (kept between calls: no 10 kB to clear per chunk).
@@ -68,6 +95,14 @@ thread_local! {
             torque_other: [0.0; BATCH],
             shear: [0.0; BATCH],
             rolling: [0.0; BATCH],
+            settle_friction: [0.0; BATCH],
+            settle_damping: [0.0; BATCH],
+            record_friction: [0.0; BATCH],
+            record_damping: [0.0; BATCH],
+            damping_normal: [0.0; BATCH],
+            damping_shear: [0.0; BATCH],
+            strain_normal: [0.0; BATCH],
+            strain_shear: [0.0; BATCH],
         },
     }));
 }
@@ -78,6 +113,8 @@ impl Batch {
         Batch {
             len: 0,
             uniform: true,
+            any_touching: false,
+            first_pair: 0,
             slot: [0; BATCH],
             owner: [0; BATCH],
             pair: [0; BATCH],
@@ -97,15 +134,29 @@ impl Batch {
             mj: zero,
             shear: zero,
             rolling: zero,
+            pending: [false; BATCH],
+            settle_only: [false; BATCH],
+            deferred_normal: zero,
+            deferred_shear: zero,
+            apart_friction: zero,
+            apart_damping: zero,
         }
+    }
+
+    /// Empties the batch.
+    fn clear(&mut self) {
+        self.len = 0;
+        self.uniform = true;
+        self.any_touching = false;
     }
 }
 
-/// One chunk of pebbles (as [`super::chunk_forces`] without energy tracking): their pair rows
-/// in batches, then their wall rows.
+/// One chunk of pebbles (as [`super::chunk_forces`]): their pair rows in batches, then their
+/// wall rows. With `E` (the energy ledger) `deferred` is the rows' deferred work and `acc` the
+/// pebbles' energy terms; else both are empty.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-pub(super) fn chunk_forces_batched<const L: u8>(
+pub(super) fn chunk_forces_batched<const E: bool, const L: u8>(
     ctx: &Ctx,
     pair_start: &[u32],
     wall_start: &[u32],
@@ -114,6 +165,8 @@ pub(super) fn chunk_forces_batched<const L: u8>(
     torque: &mut [Real],
     pair_slots: &mut [PairSlot],
     wall_slots: &mut [WallSlot],
+    deferred: &mut [DeferredWork],
+    acc: &mut [PebbleAccum],
 ) {
     let pair_base = pair_start[first] as usize;
     let wall_base = wall_start[first] as usize;
@@ -127,31 +180,77 @@ pub(super) fn chunk_forces_batched<const L: u8>(
     let (radius, material, body) = (&ctx.p.radius[..n], &ctx.p.material[..n], &ctx.p.body[..n]);
     SCRATCH.with_borrow_mut(|scratch| {
         let Scratch { batch, solved } = &mut **scratch;
-        batch.len = 0;
-        batch.uniform = true;
-        for k in 0..force.len() {
+        batch.clear();
+        let mut out = Out {
+            pair_slots: &mut *pair_slots,
+            deferred: &mut *deferred,
+            force: &mut *force,
+            torque: &mut *torque,
+            acc: &mut *acc,
+        };
+        for k in 0..out.force.len() {
             let i = first + k;
             let own = Own::of(ctx, i);
             let rows = pair_start[i] as usize - pair_base..pair_start[i + 1] as usize - pair_base;
             for s in rows {
-                let slot = &mut pair_slots[s];
+                let slot = &mut out.pair_slots[s];
                 let j = slot.other as usize;
                 let rj = radius[j];
                 let d = own.pos - pos[j];
                 let dist2 = d.norm_squared();
                 let rsum = own.radius + rj;
                 let touching = dist2 < rsum * rsum;
+                let pending = E && out.deferred[s].active;
+                let b = &mut *batch;
+                let m = b.len;
                 if !touching {
+                    if pending {
+                        // Apart now: settle last step's work (as the scalar kernel does, with
+                        // this half step's velocities and the history before it is cleared).
+                        let frame = PairFrame::new(
+                            d, dist2, rsum, own.radius, rj, own.vel, own.omega, vel[j], omega[j],
+                        );
+                        let w = &mut out.deferred[s];
+                        let (friction, damping) = w.settle(
+                            &slot.history,
+                            frame.v_rel.dot(&frame.n),
+                            frame.v_rel.dot(&frame.t),
+                            own.omega - omega[j],
+                            ctx.dt_previous,
+                        );
+                        w.active = false;
+                        b.slot[m] = s as u32;
+                        b.owner[m] = k as u32;
+                        b.settle_only[m] = true;
+                        b.apart_friction[m] = friction;
+                        b.apart_damping[m] = damping;
+                        b.len = m + 1;
+                        clear_apart(slot);
+                        if b.len == BATCH {
+                            flush::<E, L>(ctx, batch, solved, &mut out);
+                        }
+                        continue;
+                    }
                     clear_apart(slot);
                     continue;
                 }
-                let b = &mut *batch;
-                let m = b.len;
                 let pair = own.material * n_materials + material[j];
                 b.slot[m] = s as u32;
                 b.owner[m] = k as u32;
                 b.pair[m] = pair;
-                b.uniform &= pair == b.pair[0];
+                if b.any_touching {
+                    b.uniform &= pair == b.first_pair;
+                } else {
+                    b.any_touching = true;
+                    b.first_pair = pair;
+                }
+                if E {
+                    let w = &out.deferred[s];
+                    b.pending[m] = pending;
+                    b.settle_only[m] = false;
+                    b.deferred_normal[m] = w.normal_damping_force;
+                    b.deferred_shear[m] = w.shear_damping_force;
+                }
                 b.dx[m] = d.x;
                 b.dy[m] = d.y;
                 b.dist2[m] = dist2;
@@ -171,11 +270,11 @@ pub(super) fn chunk_forces_batched<const L: u8>(
                 b.rolling[m] = slot.history.rolling_moment;
                 b.len = m + 1;
                 if b.len == BATCH {
-                    flush::<L>(ctx, batch, solved, pair_slots, force, torque);
+                    flush::<E, L>(ctx, batch, solved, &mut out);
                 }
             }
         }
-        flush::<L>(ctx, batch, solved, pair_slots, force, torque);
+        flush::<E, L>(ctx, batch, solved, &mut out);
     });
     let mut unused = PebbleAccum::default();
     for k in 0..force.len() {
@@ -186,46 +285,76 @@ pub(super) fn chunk_forces_batched<const L: u8>(
         }
         let own = Own::of(ctx, i);
         let (mut f, mut t) = (force[k], torque[k]);
+        let a = if E { &mut acc[k] } else { &mut unused };
         for slot in &mut wall_slots[walls] {
-            wall_contact::<false, L>(ctx, &own, slot, &mut f, &mut t, &mut unused);
+            wall_contact::<E, L>(ctx, &own, slot, &mut f, &mut t, a);
         }
         force[k] = f;
         torque[k] = t;
     }
 }
 
-/// Solves the batch, writes its slots and adds its forces to their pebbles (in batch order,
-/// which is slot order); empties it.
+/// Everything a flush writes: the chunk's pair rows (and their deferred work), its pebbles'
+/// sums and energy terms.
+struct Out<'s> {
+    pair_slots: &'s mut [PairSlot],
+    deferred: &'s mut [DeferredWork],
+    force: &'s mut [Vec2],
+    torque: &'s mut [Real],
+    acc: &'s mut [PebbleAccum],
+}
+
+/// Solves the batch, writes its slots and adds its forces (and energy terms) to their pebbles
+/// (in batch order, which is slot order); empties it.
 #[inline(always)]
-fn flush<const L: u8>(
+fn flush<const E: bool, const L: u8>(
     ctx: &Ctx,
     batch: &mut Batch,
     solved: &mut Solved,
-    pair_slots: &mut [PairSlot],
-    force: &mut [Vec2],
-    torque: &mut [Real],
+    out: &mut Out,
 ) {
     let len = batch.len.min(BATCH);
     if len == 0 {
         return;
     }
     let table = &ctx.materials.pairs;
-    if batch.uniform {
-        let pp = &table[batch.pair[0] as usize];
+    let (dt, dt_previous) = (ctx.dt, ctx.dt_previous);
+    if !batch.any_touching {
+        // Only pairs that came apart: nothing to solve.
+    } else if batch.uniform {
+        let pp = &table[batch.first_pair as usize];
         if super::law::<L>(pp) == LawKind::Linear {
-            linear_lanes::solve(pp, batch, len, ctx.dt, solved);
+            linear_lanes::solve::<E>(pp, batch, len, dt, dt_previous, solved);
         } else {
             for k in 0..len {
-                solve_one::<L>(pp, batch, k, ctx.dt, solved);
+                if !(E && batch.settle_only[k]) {
+                    solve_one::<E, L>(pp, batch, k, dt, dt_previous, solved);
+                }
             }
         }
     } else {
         for k in 0..len {
-            solve_one::<L>(&table[batch.pair[k] as usize], batch, k, ctx.dt, solved);
+            if !(E && batch.settle_only[k]) {
+                let pp = &table[batch.pair[k] as usize];
+                solve_one::<E, L>(pp, batch, k, dt, dt_previous, solved);
+            }
         }
     }
     for k in 0..len {
-        let slot = &mut pair_slots[batch.slot[k] as usize];
+        let s = batch.slot[k] as usize;
+        let o = batch.owner[k] as usize;
+        if E && batch.settle_only[k] {
+            let a = &mut out.acc[o];
+            a.slip_particle += batch.apart_friction[k];
+            a.damping += batch.apart_damping[k];
+            continue;
+        }
+        if E && batch.pending[k] {
+            let a = &mut out.acc[o];
+            a.slip_particle += solved.settle_friction[k];
+            a.damping += solved.settle_damping[k];
+        }
+        let slot = &mut out.pair_slots[s];
         let f = Vec2::new(solved.fx[k], solved.fy[k]);
         slot.force = f;
         slot.torque_other = solved.torque_other[k];
@@ -233,17 +362,37 @@ fn flush<const L: u8>(
             shear_force: solved.shear[k],
             rolling_moment: solved.rolling[k],
         };
-        let o = batch.owner[k] as usize;
-        force[o] += f;
-        torque[o] += solved.torque_own[k];
+        if E {
+            out.deferred[s] = DeferredWork {
+                active: true,
+                normal_damping_force: solved.damping_normal[k],
+                shear_damping_force: solved.damping_shear[k],
+            };
+            let a = &mut out.acc[o];
+            a.slip_particle += solved.record_friction[k];
+            a.damping += solved.record_damping[k];
+        }
+        out.force[o] += f;
+        out.torque[o] += solved.torque_own[k];
+        if E {
+            let a = &mut out.acc[o];
+            a.strain_normal += solved.strain_normal[k];
+            a.strain_shear += solved.strain_shear[k];
+        }
     }
-    batch.len = 0;
-    batch.uniform = true;
+    batch.clear();
 }
 
 /// Pair `k` of the batch, through the scalar kernel's definition.
 #[inline(always)]
-fn solve_one<const L: u8>(pp: &PairParams, b: &Batch, k: usize, dt: Real, out: &mut Solved) {
+fn solve_one<const E: bool, const L: u8>(
+    pp: &PairParams,
+    b: &Batch,
+    k: usize,
+    dt: Real,
+    dt_previous: Real,
+    out: &mut Solved,
+) {
     let frame = PairFrame::new(
         Vec2::new(b.dx[k], b.dy[k]),
         b.dist2[k],
@@ -255,17 +404,19 @@ fn solve_one<const L: u8>(pp: &PairParams, b: &Batch, k: usize, dt: Real, out: &
         Vec2::new(b.vjx[k], b.vjy[k]),
         b.wj[k],
     );
-    let mut history = ContactHistory {
+    let old = ContactHistory {
         shear_force: b.shear[k],
         rolling_moment: b.rolling[k],
     };
-    let (_, _, f) = touching_pair::<false, L>(
+    let mut history = old;
+    let relative_spin = b.wi[k] - b.wj[k];
+    let (kin, r, f) = touching_pair::<E, L>(
         pp,
         &frame,
         b.ri[k],
         b.rj[k],
         b.rsum[k],
-        b.wi[k] - b.wj[k],
+        relative_spin,
         b.mi[k],
         b.mj[k],
         dt,
@@ -277,6 +428,31 @@ fn solve_one<const L: u8>(pp: &PairParams, b: &Batch, k: usize, dt: Real, out: &
     out.torque_other[k] = f.torque_other;
     out.shear[k] = history.shear_force;
     out.rolling[k] = history.rolling_moment;
+    if E {
+        if b.pending[k] {
+            let last = DeferredWork {
+                active: true,
+                normal_damping_force: b.deferred_normal[k],
+                shear_damping_force: b.deferred_shear[k],
+            };
+            let (friction, damping) = last.settle(
+                &old,
+                frame.v_rel.dot(&frame.n),
+                frame.v_rel.dot(&frame.t),
+                relative_spin,
+                dt_previous,
+            );
+            out.settle_friction[k] = friction;
+            out.settle_damping[k] = damping;
+        }
+        let (d, friction, damping) = DeferredWork::record(&kin, &r);
+        out.record_friction[k] = friction;
+        out.record_damping[k] = damping;
+        out.damping_normal[k] = d.normal_damping_force;
+        out.damping_shear[k] = d.shear_damping_force;
+        out.strain_normal[k] = r.normal_strain_energy;
+        out.strain_shear[k] = r.strain_energy - r.normal_strain_energy;
+    }
 }
 
 #[cfg(test)]
@@ -288,7 +464,7 @@ mod tests {
     /// on, or both grains on the Hertz law) in a box, overlapping from the start and stirred, so that
     /// the pair kernels see uniform and mixed batches, sliding and sticking contacts, tension
     /// clipping and contacts that open and close.
-    fn stirred_bed(hertz: bool, no_tension: bool, mixed: bool) -> State {
+    fn stirred_bed(hertz: bool, no_tension: bool, mixed: bool, energy: bool) -> State {
         let mut a = if hertz {
             Material::hertz("a", 900.0, 1e7, 0.25, 0.3)
         } else {
@@ -310,8 +486,7 @@ mod tests {
         let params = SimParams {
             time_step: TimeStep::Fixed(2e-6),
             skin: 2e-4,
-            // The batched kernel serves runs without the energy ledger.
-            track_energy: false,
+            track_energy: energy,
             ..SimParams::default()
         };
         let mut state = State::new(params, table).unwrap();
@@ -368,17 +543,21 @@ mod tests {
         state
     }
 
-    /// The batched kernel gives bitwise the scalar kernel's result: same state hash (bodies,
-    /// contact histories) after 400 steps, and every slot's force bitwise equal.
+    /// The batched kernel gives bitwise the scalar kernel's result, with and without the energy
+    /// ledger: same state hash (bodies, contact histories, every energy term) after 400 steps,
+    /// and every slot's force and deferred work bitwise equal.
     #[test]
     fn batched_kernel_is_bitwise_the_scalar_kernel() {
-        for (hertz, no_tension, mixed) in [
-            (false, false, false),
-            (false, true, false),
-            (false, false, true),
-            (true, false, true),
+        for (hertz, no_tension, mixed, energy) in [
+            (false, false, false, false),
+            (false, true, false, false),
+            (false, false, true, false),
+            (true, false, true, false),
+            (false, false, false, true),
+            (false, true, true, true),
+            (true, false, true, true),
         ] {
-            let bed = stirred_bed(hertz, no_tension, mixed);
+            let bed = stirred_bed(hertz, no_tension, mixed, energy);
             let scalar = run(bed.clone(), true, 400);
             let batched = run(bed, false, 400);
             let touching = scalar
@@ -392,12 +571,25 @@ mod tests {
                 touching > 500,
                 "{touching} touching pairs: the bed is not packed"
             );
+            let case =
+                format!("hertz {hertz}, no_tension {no_tension}, mixed {mixed}, energy {energy}");
+            assert_eq!(scalar.state_hash(), batched.state_hash(), "{case}");
             assert_eq!(
-                scalar.state_hash(),
-                batched.state_hash(),
-                "hertz {hertz}, no_tension {no_tension}, mixed {mixed}"
+                scalar.contacts.pairs.slots, batched.contacts.pairs.slots,
+                "{case}"
             );
-            assert_eq!(scalar.contacts.pairs.slots, batched.contacts.pairs.slots);
+            assert_eq!(
+                scalar.contacts.pairs.deferred, batched.contacts.pairs.deferred,
+                "{case}"
+            );
+            if energy {
+                // The ledger is live: slip and dashpot work have been booked.
+                let e = &batched.energy;
+                assert!(
+                    e.friction_particle_particle > 0.0 && e.damping_viscous > 0.0,
+                    "{case}: {e:?}"
+                );
+            }
             assert_eq!(
                 scalar.particles.pebbles.force,
                 batched.particles.pebbles.force
