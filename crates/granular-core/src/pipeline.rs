@@ -6,16 +6,14 @@
 
 use crate::broad_phase;
 use crate::error::{GranularError, Result};
-use crate::forces::{PebbleAccum, CHUNK};
 use crate::integrate::{critical_time_step, wall_stage};
-use crate::math::{deterministic_sum, Real};
+use crate::math::Real;
 use crate::state::{State, TimeStep};
 use crate::sweep::{forces_and_bodies, NextKinematics, SweepParams};
 
 /// Scratch memory of the CPU pipeline.
 #[derive(Debug, Default)]
 pub struct CpuPipeline {
-    accum: Vec<PebbleAccum>,
     /// The pebbles' kinematics after the step being taken.
     next: NextKinematics,
     /// Use the scalar pair kernel (the batched kernel's reference) instead of the batched one.
@@ -158,13 +156,13 @@ impl CpuPipeline {
             track_energy: params.track_energy,
             batched: !self.scalar_kernel,
         };
-        let (body_energy, second_pass_s) = forces_and_bodies(
+        let swept = forces_and_bodies(
             &mut state.particles,
             &mut state.contacts,
             &sweep,
-            &mut self.accum,
             &mut self.next,
         );
+        let (body_energy, second_pass_s) = (swept.bodies, swept.second_pass_s);
         lap(&mut times.forces_and_bodies);
         times.forces_and_bodies -= second_pass_s;
         times.deferred_bodies += second_pass_s;
@@ -185,20 +183,10 @@ impl CpuPipeline {
             });
         }
         if params.track_energy {
-            let accum = &self.accum;
-            let sums = deterministic_sum(accum.len(), 16 * CHUNK, |k| {
-                let a = &accum[k];
-                Sums([
-                    a.strain_normal,
-                    a.strain_shear,
-                    a.slip_particle,
-                    a.slip_wall,
-                    a.damping,
-                ])
-            });
+            let c = swept.contacts;
             let e = &mut state.energy;
             if let Some(k0) = kinetic_before {
-                e.initial = sums.0[0] + sums.0[1] + k0;
+                e.initial = c.strain_normal + c.strain_shear + k0;
                 e.started = true;
             }
             if e.boundary.len() != wall_work.len() {
@@ -208,11 +196,11 @@ impl CpuPipeline {
                 acc[0] += w[0];
                 acc[1] += w[1];
             }
-            e.strain_normal = sums.0[0];
-            e.strain_shear = sums.0[1];
-            e.friction_particle_particle += sums.0[2];
-            e.friction_particle_wall += sums.0[3];
-            e.damping_viscous += sums.0[4] + body_energy.damping_viscous;
+            e.strain_normal = c.strain_normal;
+            e.strain_shear = c.strain_shear;
+            e.friction_particle_particle += c.slip_particle;
+            e.friction_particle_wall += c.slip_wall;
+            e.damping_viscous += c.damping + body_energy.damping_viscous;
             e.damping_local += body_energy.damping_local;
             e.body += body_energy.body_work;
             e.applied += body_energy.applied_work;
@@ -234,18 +222,4 @@ fn kinetic(state: &State) -> Real {
             0.5 * b.mass[k] * b.vel[k].norm_squared() + 0.5 * b.inertia[k] * b.omega[k].powi(2)
         })
         .sum()
-}
-
-#[derive(Clone, Copy, Default)]
-struct Sums([Real; 5]);
-
-impl std::ops::Add for Sums {
-    type Output = Sums;
-    fn add(self, o: Sums) -> Sums {
-        let mut r = self.0;
-        for k in 0..5 {
-            r[k] += o.0[k];
-        }
-        Sums(r)
-    }
 }

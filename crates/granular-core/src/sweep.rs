@@ -51,7 +51,6 @@ struct Strip<'a> {
     pair_slots: &'a mut [PairSlot],
     deferred: &'a mut [DeferredWork],
     wall_slots: &'a mut [WallSlot],
-    accum: &'a mut [PebbleAccum],
     pebble_force: &'a mut [Vec2],
     pebble_torque: &'a mut [Real],
     next_pos: &'a mut [Vec2],
@@ -79,21 +78,30 @@ fn split_at_ends<'a, T>(mut slice: &'a mut [T], ends: &[usize]) -> Vec<&'a mut [
     out
 }
 
-/// Runs the force and body stages of one step; returns the bodies' energy terms and maxima, and
-/// the wall-clock seconds of the second pass.
-/// `accum` gets the force stage's energy terms per pebble (empty without energy tracking).
+/// What one step's sweep found: the bodies' energy terms and maxima, the contacts' energy terms
+/// (zero without energy tracking) and the wall-clock seconds of the second pass.
+pub(crate) struct SweepResult {
+    pub bodies: BodyEnergy,
+    pub contacts: PebbleAccum,
+    pub second_pass_s: f64,
+}
+
+/// Runs the force and body stages of one step.
 pub(crate) fn forces_and_bodies(
     particles: &mut Particles,
     store: &mut ContactStore,
     params: &SweepParams,
-    accum: &mut Vec<PebbleAccum>,
     next: &mut NextKinematics,
-) -> (BodyEnergy, f64) {
+) -> SweepResult {
     let n_pebbles = particles.pebbles.len();
     let n_bodies = particles.bodies.len();
-    crate::forces::prepare_energy(store, accum, n_pebbles, params.track_energy);
+    crate::forces::prepare_energy(store, params.track_energy);
     if n_bodies == 0 {
-        return (BodyEnergy::default(), 0.0);
+        return SweepResult {
+            bodies: BodyEnergy::default(),
+            contacts: PebbleAccum::default(),
+            second_pass_s: 0.0,
+        };
     }
     next.pos.resize(n_pebbles, Vec2::zeros());
     next.vel.resize(n_pebbles, Vec2::zeros());
@@ -166,7 +174,6 @@ pub(crate) fn forces_and_bodies(
         let mut deferred =
             split_at_ends(&mut pairs.deferred, if energy { &pair_ends } else { &none }).into_iter();
         let mut wall_slots = split_at_ends(&mut store.walls.slots, &wall_ends).into_iter();
-        let mut acc = split_at_ends(accum, if energy { &pebble_ends } else { &none }).into_iter();
         let mut pf = split_at_ends(&mut p.force, &pebble_ends).into_iter();
         let mut pt = split_at_ends(&mut p.torque, &pebble_ends).into_iter();
         let mut np = split_at_ends(&mut next.pos, &pebble_ends).into_iter();
@@ -184,7 +191,6 @@ pub(crate) fn forces_and_bodies(
                 pair_slots: pair_slots.next().unwrap(),
                 deferred: deferred.next().unwrap(),
                 wall_slots: wall_slots.next().unwrap(),
-                accum: acc.next().unwrap(),
                 pebble_force: pf.next().unwrap(),
                 pebble_torque: pt.next().unwrap(),
                 next_pos: np.next().unwrap(),
@@ -199,15 +205,18 @@ pub(crate) fn forces_and_bodies(
             })
             .collect()
     };
-    let strip_results: Vec<(Vec<(usize, BodyEnergy)>, Vec<usize>)> = strips
+    let strip_results: Vec<StripResult> = strips
         .into_par_iter()
         .map(|strip| run_strip(&forces, &bodies, strip, &pebble_of_chunk, n_bodies, energy))
         .collect();
     let mut energies = Vec::with_capacity(n_chunks);
     let mut deferred_chunks = Vec::new();
-    for (done, deferred) in strip_results {
-        energies.extend(done);
-        deferred_chunks.extend(deferred);
+    // In chunk order (the strips are in chunk order): the sum does not depend on the strips.
+    let mut contacts = PebbleAccum::default();
+    for r in strip_results {
+        energies.extend(r.done);
+        deferred_chunks.extend(r.left);
+        contacts = r.contact_energy.into_iter().fold(contacts, |a, e| a + e);
     }
 
     // Second pass: the chunks that rows of an earlier strip refer to, now that every row is done.
@@ -281,7 +290,20 @@ pub(crate) fn forces_and_bodies(
     let energy = energies
         .into_iter()
         .fold(BodyEnergy::default(), |a, (_, e)| a + e);
-    (energy, second_pass_s)
+    SweepResult {
+        bodies: energy,
+        contacts,
+        second_pass_s,
+    }
+}
+
+/// What a strip did: its advanced chunks with their body energy terms, the chunks left for the
+/// second pass, and each chunk's contact energy terms (in chunk order; empty without energy
+/// tracking).
+struct StripResult {
+    done: Vec<(usize, BodyEnergy)>,
+    left: Vec<usize>,
+    contact_energy: Vec<PebbleAccum>,
 }
 
 /// The pieces of `slice` at the given ascending, disjoint ranges.
@@ -299,8 +321,8 @@ fn pick<'a, T>(mut slice: &'a mut [T], ranges: &[std::ops::Range<usize>]) -> Vec
     out
 }
 
-/// One strip: forces then bodies chunk by chunk; returns the advanced chunks with their energy
-/// terms and the chunks left for the second pass (a row of an earlier strip refers to them).
+/// One strip: forces then bodies chunk by chunk, except for the chunks left for the second pass
+/// (a row of an earlier strip refers to them).
 fn run_strip(
     forces: &ForceStage,
     bodies: &BodyStage,
@@ -308,7 +330,7 @@ fn run_strip(
     pebble_of_chunk: &[usize],
     n_bodies: usize,
     energy: bool,
-) -> (Vec<(usize, BodyEnergy)>, Vec<usize>) {
+) -> StripResult {
     let first_chunk = st.chunks.start;
     let p0 = pebble_of_chunk[first_chunk];
     let b0 = first_chunk * BODY_CHUNK;
@@ -316,6 +338,15 @@ fn run_strip(
     let (s0, w0) = (pair_start[p0] as usize, wall_start[p0] as usize);
     let mut done = Vec::with_capacity(st.chunks.len());
     let mut left = Vec::new();
+    let mut contact_energy = Vec::with_capacity(if energy { st.chunks.len() } else { 0 });
+    // The energy terms of a chunk's pebbles, summed in pebble order as soon as its forces are done.
+    let most_pebbles = st
+        .chunks
+        .clone()
+        .map(|c| pebble_of_chunk[c + 1] - pebble_of_chunk[c])
+        .max()
+        .unwrap_or(0);
+    let mut accum = vec![PebbleAccum::default(); if energy { most_pebbles } else { 0 }];
     for c in st.chunks.clone() {
         let (pa, pb) = (pebble_of_chunk[c], pebble_of_chunk[c + 1]);
         let rows = pair_start[pa] as usize - s0..pair_start[pb] as usize - s0;
@@ -333,11 +364,17 @@ fn run_strip(
                 &mut []
             },
             if energy {
-                &mut st.accum[pebbles.clone()]
+                let acc = &mut accum[..pebbles.len()];
+                acc.fill(PebbleAccum::default());
+                acc
             } else {
                 &mut []
             },
         );
+        if energy {
+            let acc = &accum[..pebbles.len()];
+            contact_energy.push(acc.iter().fold(PebbleAccum::default(), |a, &e| a + e));
+        }
         // The lowest slot that refers to the chunk's pebbles (slots ascend with their rows).
         let (lower_start, lower_slot) = (bodies.lower_start, bodies.lower_slot);
         let lowest = (pa..pb)
@@ -365,5 +402,9 @@ fn run_strip(
         };
         done.push((c, bodies.chunk(chunk, st.pair_slots, s0)));
     }
-    (done, left)
+    StripResult {
+        done,
+        left,
+        contact_energy,
+    }
 }

@@ -19,10 +19,8 @@ use crate::wall::WallSet;
 mod linear_lanes;
 mod pair_batch;
 
-/// Pebbles per block of the force stage's energy sums (fixed: the sums do not depend on threads).
-pub const CHUNK: usize = 256;
-
-/// The energy terms of one pebble's own contacts this step (energy tracking only).
+/// The energy terms of one pebble's own contacts this step (energy tracking only), or their sum
+/// over pebbles.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct PebbleAccum {
     /// Normal strain energy of the row's contacts [J].
@@ -37,19 +35,25 @@ pub struct PebbleAccum {
     pub damping: Real,
 }
 
-/// Sizes the energy scratch for a step: `accum` one per pebble and the pairs' deferred work one
-/// per slot with `track_energy`; else both empty (without energy tracking the work still pending
-/// from the last step is not booked, and settling it would change no force: it is dropped).
-pub(crate) fn prepare_energy(
-    store: &mut ContactStore,
-    accum: &mut Vec<PebbleAccum>,
-    n: usize,
-    track_energy: bool,
-) {
-    accum.clear();
+impl std::ops::Add for PebbleAccum {
+    type Output = PebbleAccum;
+    fn add(self, o: PebbleAccum) -> PebbleAccum {
+        PebbleAccum {
+            strain_normal: self.strain_normal + o.strain_normal,
+            strain_shear: self.strain_shear + o.strain_shear,
+            slip_particle: self.slip_particle + o.slip_particle,
+            slip_wall: self.slip_wall + o.slip_wall,
+            damping: self.damping + o.damping,
+        }
+    }
+}
+
+/// Sizes the pairs' deferred work for a step: one per slot with `track_energy`, else empty
+/// (without energy tracking the work still pending from the last step is not booked, and
+/// settling it would change no force: it is dropped).
+pub(crate) fn prepare_energy(store: &mut ContactStore, track_energy: bool) {
     let pairs = &mut store.pairs;
     if track_energy {
-        accum.resize(n, PebbleAccum::default());
         if pairs.deferred.len() != pairs.slots.len() {
             pairs.deferred.clear();
             pairs
