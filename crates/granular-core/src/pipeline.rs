@@ -18,6 +18,11 @@ pub struct CpuPipeline {
     next: NextKinematics,
     /// Use the scalar pair kernel (the batched kernel's reference) instead of the batched one.
     pub(crate) scalar_kernel: bool,
+    /// Found by [`CpuPipeline::step`] for the steps it takes (nothing else changes the state
+    /// meanwhile): whether any body load is other than +0.0, and whether every pebble sits at its
+    /// body's centre.
+    applied_loads: bool,
+    centred_pebbles: bool,
     /// Wall-clock seconds spent per stage since creation.
     pub stage_times: StageTimes,
 }
@@ -106,6 +111,18 @@ impl CpuPipeline {
     /// Advances the state by `n` steps.
     pub fn step(&mut self, state: &mut State, n: u64) -> Result<StepReport> {
         self.prepare(state)?;
+        let b = &state.particles.bodies;
+        self.applied_loads = b
+            .applied_force
+            .iter()
+            .any(|f| f.x.to_bits() != 0 || f.y.to_bits() != 0)
+            || b.applied_torque.iter().any(|t| t.to_bits() != 0);
+        self.centred_pebbles = state
+            .particles
+            .pebbles
+            .offset
+            .iter()
+            .all(|o| o.x == 0.0 && o.y == 0.0);
         for _ in 0..n {
             self.single_step(state)?;
         }
@@ -155,6 +172,8 @@ impl CpuPipeline {
             dt,
             track_energy: params.track_energy,
             batched: !self.scalar_kernel,
+            applied_loads: self.applied_loads,
+            centred_pebbles: self.centred_pebbles,
         };
         let swept = forces_and_bodies(
             &mut state.particles,

@@ -42,6 +42,10 @@ pub(crate) struct SweepParams<'a> {
     pub dt: Real,
     pub track_energy: bool,
     pub batched: bool,
+    /// Whether any body carries an applied load or moment other than +0.0.
+    pub applied_loads: bool,
+    /// Whether every pebble sits at its body's centre (offset 0: single disks).
+    pub centred_pebbles: bool,
 }
 
 /// One strip's share of every array the sweep writes.
@@ -145,12 +149,24 @@ pub(crate) fn forces_and_bodies(
         mass: &b.mass,
         inertia: &b.inertia,
         fixed: &b.fixed,
-        applied_force: &b.applied_force,
-        applied_torque: &b.applied_torque,
+        applied_force: if params.applied_loads {
+            &b.applied_force
+        } else {
+            &[]
+        },
+        applied_torque: if params.applied_loads {
+            &b.applied_torque
+        } else {
+            &[]
+        },
         pebble_start,
         lower_start,
         lower_slot,
-        offsets: &p.offset,
+        offsets: if params.centred_pebbles {
+            &[]
+        } else {
+            &p.offset
+        },
         pebble_pos: &p.pos,
         built: &store.pos_at_build,
         gravity: params.gravity,

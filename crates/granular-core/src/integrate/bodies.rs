@@ -89,9 +89,10 @@ pub(crate) struct BodyStage<'a> {
     pub inertia: &'a [Real],
     /// Fixed degrees of freedom.
     pub fixed: &'a [u8],
-    /// Applied loads.
+    /// Applied loads; both empty when every one is +0.0 (the same sums, with a constant zero
+    /// instead of a value read from memory for every body and step).
     pub applied_force: &'a [Vec2],
-    /// Applied moments.
+    /// Applied moments (see `applied_force`).
     pub applied_torque: &'a [Real],
     /// First pebble of each body (len = bodies + 1).
     pub pebble_start: &'a [u32],
@@ -99,7 +100,7 @@ pub(crate) struct BodyStage<'a> {
     pub lower_start: &'a [u32],
     /// Slots of the lower incidence.
     pub lower_slot: &'a [u32],
-    /// Pebble offsets in the body frame.
+    /// Pebble offsets in the body frame; empty when every pebble sits at its body's centre.
     pub offsets: &'a [Vec2],
     /// Pebble positions before the step.
     pub pebble_pos: &'a [Vec2],
@@ -224,7 +225,12 @@ fn integrate_chunk<const SINGLE: bool, const E: bool>(
         }
         force[k] = f_contact;
         torque[k] = t_contact;
-        let (f_applied, t_applied) = (sh.applied_force[body], sh.applied_torque[body]);
+        let f_applied = sh
+            .applied_force
+            .get(body)
+            .copied()
+            .unwrap_or_else(Vec2::zeros);
+        let t_applied = sh.applied_torque.get(body).copied().unwrap_or(0.0);
         let f = f_contact + m * gravity + f_applied;
         let t_total = t_contact + t_applied;
         let v: Vec2 = vel[k];
@@ -266,7 +272,7 @@ fn integrate_chunk<const SINGLE: bool, const E: bool>(
         // Move the pebbles with the body.
         for local in pebbles {
             let q = first_pebble + local;
-            let offset = sh.offsets[q];
+            let offset = sh.offsets.get(q).copied().unwrap_or_else(Vec2::zeros);
             if offset.x == 0.0 && offset.y == 0.0 {
                 pp[local] = pos[k];
                 pv[local] = v_new;
