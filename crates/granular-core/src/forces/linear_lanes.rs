@@ -23,8 +23,9 @@ fn lanes(f: impl Fn(usize) -> Real) -> Lanes {
 
 /// Solves pairs `0..len` of the batch with the linear law and parameters `pp`, with the energy
 /// terms if `E`; lanes past `len` in the last group, and pairs in the batch only to settle
-/// their work, compute on stale inputs and are not used.
-#[inline(always)]
+/// their work, compute on stale inputs and are not used. Compiled once more for AVX2 and
+/// AVX-512 (`multiversion` picks the clone at run time; no FMA, so the results do not change).
+#[multiversion::multiversion(targets("x86_64+avx512f", "x86_64+avx2"))]
 pub(super) fn solve<const E: bool>(
     pp: &PairParams,
     b: &Batch,
@@ -33,36 +34,9 @@ pub(super) fn solve<const E: bool>(
     dt_previous: Real,
     out: &mut Solved,
 ) {
-    if E {
-        solve_with_energy(pp, b, len, dt, dt_previous, out)
-    } else {
-        solve_forces(pp, b, len, dt, out)
-    }
-}
-
-/// [`solve`] without the energy terms. Compiled once more for AVX2 and AVX-512 (`multiversion`
-/// picks the clone at run time; no FMA, so the results do not change).
-#[multiversion::multiversion(targets("x86_64+avx512f", "x86_64+avx2"))]
-fn solve_forces(pp: &PairParams, b: &Batch, len: usize, dt: Real, out: &mut Solved) {
     let groups = len.div_ceil(LANES).min(BATCH / LANES);
     for g in 0..groups {
-        solve_group::<false>(pp, b, g * LANES, dt, 0.0, out);
-    }
-}
-
-/// [`solve`] with the energy terms (compiled as [`solve_forces`]).
-#[multiversion::multiversion(targets("x86_64+avx512f", "x86_64+avx2"))]
-fn solve_with_energy(
-    pp: &PairParams,
-    b: &Batch,
-    len: usize,
-    dt: Real,
-    dt_previous: Real,
-    out: &mut Solved,
-) {
-    let groups = len.div_ceil(LANES).min(BATCH / LANES);
-    for g in 0..groups {
-        solve_group::<true>(pp, b, g * LANES, dt, dt_previous, out);
+        solve_group::<E>(pp, b, g * LANES, dt, dt_previous, out);
     }
 }
 
