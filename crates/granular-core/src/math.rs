@@ -29,27 +29,3 @@ pub fn rotate(v: Vec2, angle: Real) -> Vec2 {
     let (s, c) = angle.sin_cos();
     Vec2::new(c * v.x - s * v.y, s * v.x + c * v.y)
 }
-
-/// Sum of a slice in a fixed order of fixed-size chunks, so that the result does not depend on
-/// the number of threads: chunk partial sums are formed in parallel, then added in chunk order.
-pub fn deterministic_sum<T, F>(len: usize, chunk: usize, term: F) -> T
-where
-    T: Copy + Send + Default + std::ops::Add<Output = T>,
-    F: Fn(usize) -> T + Sync,
-{
-    use rayon::prelude::*;
-    let n_chunks = len.div_ceil(chunk.max(1));
-    let partials: Vec<T> = (0..n_chunks)
-        .into_par_iter()
-        .map(|c| {
-            let start = c * chunk;
-            let end = (start + chunk).min(len);
-            let mut acc = T::default();
-            for i in start..end {
-                acc = acc + term(i);
-            }
-            acc
-        })
-        .collect();
-    partials.into_iter().fold(T::default(), |a, b| a + b)
-}

@@ -15,7 +15,7 @@
 use crate::body::Particles;
 use crate::contact::store::{PairSlot, WallSlot};
 use crate::contact::{ContactStore, DeferredWork, MaterialTable};
-use crate::forces::{ForceStage, PebbleAccum, PebbleView};
+use crate::forces::{ChunkRows, ForceStage, PebbleAccum, PebbleView};
 use crate::integrate::{BodyChunk, BodyEnergy, BodyStage};
 use crate::math::{Real, Vec2};
 use crate::state::BodyDamping;
@@ -368,36 +368,41 @@ fn run_strip(
         let rows = pair_start[pa] as usize - s0..pair_start[pb] as usize - s0;
         let walls = wall_start[pa] as usize - w0..wall_start[pb] as usize - w0;
         let pebbles = pa - p0..pb - p0;
+        let acc = if energy {
+            let acc = &mut accum[..pebbles.len()];
+            acc.fill(PebbleAccum::default());
+            acc
+        } else {
+            &mut []
+        };
         forces.chunk(
             pa,
-            &mut st.pebble_force[pebbles.clone()],
-            &mut st.pebble_torque[pebbles.clone()],
-            &mut st.pair_slots[rows.clone()],
-            &mut st.wall_slots[walls],
-            if energy {
-                &mut st.deferred[rows]
-            } else {
-                &mut []
-            },
-            if energy {
-                let acc = &mut accum[..pebbles.len()];
-                acc.fill(PebbleAccum::default());
-                acc
-            } else {
-                &mut []
+            ChunkRows {
+                force: &mut st.pebble_force[pebbles.clone()],
+                torque: &mut st.pebble_torque[pebbles.clone()],
+                pair_slots: &mut st.pair_slots[rows.clone()],
+                wall_slots: &mut st.wall_slots[walls],
+                deferred: if energy {
+                    &mut st.deferred[rows]
+                } else {
+                    &mut []
+                },
+                acc,
             },
         );
         if energy {
             let acc = &accum[..pebbles.len()];
             contact_energy.push(acc.iter().fold(PebbleAccum::default(), |a, &e| a + e));
         }
-        // The lowest slot that refers to the chunk's pebbles (slots ascend with their rows).
+        // Whether a slot of an earlier strip refers to the chunk's pebbles (each pebble's lower
+        // slots ascend with their rows: its first is its lowest); never so in the first strip.
         let (lower_start, lower_slot) = (bodies.lower_start, bodies.lower_slot);
-        let lowest = (pa..pb)
-            .filter(|&q| lower_start[q] < lower_start[q + 1])
-            .map(|q| lower_slot[lower_start[q] as usize] as usize)
-            .min();
-        if lowest.is_some_and(|s| s < s0) {
+        let referred_to_earlier = s0 > 0
+            && (pa..pb).any(|q| {
+                lower_start[q] < lower_start[q + 1]
+                    && (lower_slot[lower_start[q] as usize] as usize) < s0
+            });
+        if referred_to_earlier {
             left.push(c);
             continue;
         }

@@ -21,6 +21,12 @@ fn lanes(f: impl Fn(usize) -> Real) -> Lanes {
     std::array::from_fn(f)
 }
 
+/// Stores a lane vector at pairs `base..base + 8` of a batch array.
+#[inline(always)]
+fn put(dst: &mut [Real; BATCH], base: usize, value: &Lanes) {
+    dst[base..base + LANES].copy_from_slice(value);
+}
+
 /// Solves pairs `0..len` of the batch with the linear law and parameters `pp`, with the energy
 /// terms if `E`; lanes past `len` in the last group, and pairs in the batch only to settle
 /// their work, compute on stale inputs and are not used. Compiled once more for AVX2 and
@@ -140,13 +146,12 @@ fn solve_group<const E: bool>(
     let fy = lanes(|l| normal_force[l] * ny[l] + shear_force[l] * ty[l]);
     let torque_own = lanes(|l| (arm_ix[l] * fy[l] - arm_iy[l] * fx[l]) + rolling_moment[l]);
     let torque_other = lanes(|l| (arm_jx[l] * -fy[l] - arm_jy[l] * -fx[l]) - rolling_moment[l]);
-    let lanes_of = base..base + LANES;
-    out.fx[lanes_of.clone()].copy_from_slice(&fx);
-    out.fy[lanes_of.clone()].copy_from_slice(&fy);
-    out.torque_own[lanes_of.clone()].copy_from_slice(&torque_own);
-    out.torque_other[lanes_of.clone()].copy_from_slice(&torque_other);
-    out.shear[lanes_of.clone()].copy_from_slice(&shear_new);
-    out.rolling[lanes_of.clone()].copy_from_slice(&rolling_history);
+    put(&mut out.fx, base, &fx);
+    put(&mut out.fy, base, &fy);
+    put(&mut out.torque_own, base, &torque_own);
+    put(&mut out.torque_other, base, &torque_other);
+    put(&mut out.shear, base, &shear_new);
+    put(&mut out.rolling, base, &rolling_history);
     if !E {
         return;
     }
@@ -196,12 +201,12 @@ fn solve_group<const E: bool>(
         });
     }
     let strain_shear = lanes(|l| strain[l] - strain_normal[l]);
-    out.settle_friction[lanes_of.clone()].copy_from_slice(&settle_friction);
-    out.settle_damping[lanes_of.clone()].copy_from_slice(&settle_damping);
-    out.record_friction[lanes_of.clone()].copy_from_slice(&record_friction);
-    out.record_damping[lanes_of.clone()].copy_from_slice(&record_damping);
-    out.damping_normal[lanes_of.clone()].copy_from_slice(&damping_normal);
-    out.damping_shear[lanes_of.clone()].copy_from_slice(&damping_shear);
-    out.strain_normal[lanes_of.clone()].copy_from_slice(&strain_normal);
-    out.strain_shear[lanes_of].copy_from_slice(&strain_shear);
+    put(&mut out.settle_friction, base, &settle_friction);
+    put(&mut out.settle_damping, base, &settle_damping);
+    put(&mut out.record_friction, base, &record_friction);
+    put(&mut out.record_damping, base, &record_damping);
+    put(&mut out.damping_normal, base, &damping_normal);
+    put(&mut out.damping_shear, base, &damping_shear);
+    put(&mut out.strain_normal, base, &strain_normal);
+    put(&mut out.strain_shear, base, &strain_shear);
 }

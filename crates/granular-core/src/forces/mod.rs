@@ -135,38 +135,23 @@ impl<'a> ForceStage<'a> {
         self.wall_start
     }
 
-    /// Pebbles `first..first + force.len()`: their pair rows (`pair_slots`, and `deferred` with
-    /// energy tracking, else empty), their wall rows, their sums and energy terms (`acc`, empty
-    /// without energy tracking).
-    #[allow(clippy::too_many_arguments)]
-    pub(crate) fn chunk(
-        &self,
-        first: usize,
-        force: &mut [Vec2],
-        torque: &mut [Real],
-        pair_slots: &mut [PairSlot],
-        wall_slots: &mut [WallSlot],
-        deferred: &mut [DeferredWork],
-        acc: &mut [PebbleAccum],
-    ) {
+    /// Pebbles `first..first + rows.force.len()`: their pair and wall rows, sums and energy
+    /// terms (see [`ChunkRows`]).
+    pub(crate) fn chunk(&self, first: usize, rows: ChunkRows) {
         let (ctx, ps, ws) = (&self.ctx, self.pair_start, self.wall_start);
         // One kernel per law where the whole pair table uses one law (the usual case): the
         // compiler then drops the other laws' code from the loop.
         macro_rules! run {
             ($l:expr) => {
                 match (self.batched, self.track_energy) {
-                    (true, true) => pair_batch::chunk_forces_batched::<true, { $l }>(
-                        ctx, ps, ws, first, force, torque, pair_slots, wall_slots, deferred, acc,
-                    ),
-                    (true, false) => pair_batch::chunk_forces_batched::<false, { $l }>(
-                        ctx, ps, ws, first, force, torque, pair_slots, wall_slots, deferred, acc,
-                    ),
-                    (false, true) => chunk_forces::<true, { $l }>(
-                        ctx, ps, ws, first, force, torque, pair_slots, wall_slots, deferred, acc,
-                    ),
-                    (false, false) => chunk_forces::<false, { $l }>(
-                        ctx, ps, ws, first, force, torque, pair_slots, wall_slots, deferred, acc,
-                    ),
+                    (true, true) => {
+                        pair_batch::chunk_forces_batched::<true, { $l }>(ctx, ps, ws, first, rows)
+                    }
+                    (true, false) => {
+                        pair_batch::chunk_forces_batched::<false, { $l }>(ctx, ps, ws, first, rows)
+                    }
+                    (false, true) => chunk_forces::<true, { $l }>(ctx, ps, ws, first, rows),
+                    (false, false) => chunk_forces::<false, { $l }>(ctx, ps, ws, first, rows),
                 }
             };
         }
@@ -176,6 +161,24 @@ impl<'a> ForceStage<'a> {
             _ => run!(ANY),
         }
     }
+}
+
+/// What the force stage writes for one chunk of pebbles: their own rows of pair slots (and, with
+/// energy tracking, the slots' deferred work; else empty) and of wall slots, each pebble's sums
+/// of its own rows' forces and moments, and its energy terms (empty without energy tracking).
+pub(crate) struct ChunkRows<'s> {
+    /// Sum of the own rows' forces on each pebble (output).
+    pub force: &'s mut [Vec2],
+    /// Sum of their moments about each pebble's centre (output).
+    pub torque: &'s mut [Real],
+    /// The chunk's pair rows.
+    pub pair_slots: &'s mut [PairSlot],
+    /// The chunk's wall rows.
+    pub wall_slots: &'s mut [WallSlot],
+    /// The pair rows' deferred work.
+    pub deferred: &'s mut [DeferredWork],
+    /// Energy terms per pebble (added to).
+    pub acc: &'s mut [PebbleAccum],
 }
 
 /// Kernel variants: every pair of the table has the linear law, the Hertz-Mindlin law, or any.
@@ -253,13 +256,16 @@ fn chunk_forces<const E: bool, const L: u8>(
     pair_start: &[u32],
     wall_start: &[u32],
     first: usize,
-    force: &mut [Vec2],
-    torque: &mut [Real],
-    pair_slots: &mut [PairSlot],
-    wall_slots: &mut [WallSlot],
-    deferred: &mut [DeferredWork],
-    acc: &mut [PebbleAccum],
+    rows: ChunkRows,
 ) {
+    let ChunkRows {
+        force,
+        torque,
+        pair_slots,
+        wall_slots,
+        deferred,
+        acc,
+    } = rows;
     let pair_base = pair_start[first] as usize;
     let wall_base = wall_start[first] as usize;
     let mut unused = PebbleAccum::default();

@@ -8,9 +8,9 @@
 //! so the result is bitwise that of the scalar kernel (`tests` below checks it).
 
 use super::{
-    clear_apart, linear_lanes, touching_pair, wall_contact, Ctx, Own, PairFrame, PebbleAccum,
+    clear_apart, linear_lanes, touching_pair, wall_contact, ChunkRows, Ctx, Own, PairFrame,
+    PebbleAccum,
 };
-use crate::contact::store::{PairSlot, WallSlot};
 use crate::contact::{ContactHistory, DeferredWork, LawKind, PairParams};
 use crate::math::{Real, Vec2};
 
@@ -152,27 +152,20 @@ impl Batch {
 }
 
 /// One chunk of pebbles (as [`super::chunk_forces`]): their pair rows in batches, then their
-/// wall rows. With `E` (the energy ledger) `deferred` is the rows' deferred work and `acc` the
-/// pebbles' energy terms; else both are empty.
-#[allow(clippy::too_many_arguments)]
+/// wall rows; the energy terms with `E` (the energy ledger).
 #[inline(always)]
 pub(super) fn chunk_forces_batched<const E: bool, const L: u8>(
     ctx: &Ctx,
     pair_start: &[u32],
     wall_start: &[u32],
     first: usize,
-    force: &mut [Vec2],
-    torque: &mut [Real],
-    pair_slots: &mut [PairSlot],
-    wall_slots: &mut [WallSlot],
-    deferred: &mut [DeferredWork],
-    acc: &mut [PebbleAccum],
+    mut out: ChunkRows,
 ) {
     let pair_base = pair_start[first] as usize;
     let wall_base = wall_start[first] as usize;
     let n_materials = ctx.materials.materials.len() as u32;
-    force.fill(Vec2::zeros());
-    torque.fill(0.0);
+    out.force.fill(Vec2::zeros());
+    out.torque.fill(0.0);
     // Every pebble array resliced to one length: after the first index of a partner the
     // compiler knows it is in bounds for the others.
     let n = ctx.p.pos.len();
@@ -181,13 +174,6 @@ pub(super) fn chunk_forces_batched<const E: bool, const L: u8>(
     SCRATCH.with_borrow_mut(|scratch| {
         let Scratch { batch, solved } = &mut **scratch;
         batch.clear();
-        let mut out = Out {
-            pair_slots: &mut *pair_slots,
-            deferred: &mut *deferred,
-            force: &mut *force,
-            torque: &mut *torque,
-            acc: &mut *acc,
-        };
         for k in 0..out.force.len() {
             let i = first + k;
             let own = Own::of(ctx, i);
@@ -277,31 +263,21 @@ pub(super) fn chunk_forces_batched<const E: bool, const L: u8>(
         flush::<E, L>(ctx, batch, solved, &mut out);
     });
     let mut unused = PebbleAccum::default();
-    for k in 0..force.len() {
+    for k in 0..out.force.len() {
         let i = first + k;
         let walls = wall_start[i] as usize - wall_base..wall_start[i + 1] as usize - wall_base;
         if walls.is_empty() {
             continue;
         }
         let own = Own::of(ctx, i);
-        let (mut f, mut t) = (force[k], torque[k]);
-        let a = if E { &mut acc[k] } else { &mut unused };
-        for slot in &mut wall_slots[walls] {
+        let (mut f, mut t) = (out.force[k], out.torque[k]);
+        let a = if E { &mut out.acc[k] } else { &mut unused };
+        for slot in &mut out.wall_slots[walls] {
             wall_contact::<E, L>(ctx, &own, slot, &mut f, &mut t, a);
         }
-        force[k] = f;
-        torque[k] = t;
+        out.force[k] = f;
+        out.torque[k] = t;
     }
-}
-
-/// Everything a flush writes: the chunk's pair rows (and their deferred work), its pebbles'
-/// sums and energy terms.
-struct Out<'s> {
-    pair_slots: &'s mut [PairSlot],
-    deferred: &'s mut [DeferredWork],
-    force: &'s mut [Vec2],
-    torque: &'s mut [Real],
-    acc: &'s mut [PebbleAccum],
 }
 
 /// Solves the batch, writes its slots and adds its forces (and energy terms) to their pebbles
@@ -311,7 +287,7 @@ fn flush<const E: bool, const L: u8>(
     ctx: &Ctx,
     batch: &mut Batch,
     solved: &mut Solved,
-    out: &mut Out,
+    out: &mut ChunkRows,
 ) {
     let len = batch.len.min(BATCH);
     if len == 0 {
