@@ -221,10 +221,9 @@ pub(crate) fn forces_and_bodies(
             })
             .collect()
     };
-    let strip_results: Vec<StripResult> = strips
-        .into_par_iter()
-        .map(|strip| run_strip(&forces, &bodies, strip, &pebble_of_chunk, n_bodies, energy))
-        .collect();
+    let strip_results = run_strips_on_own_threads(strips, |strip| {
+        run_strip(&forces, &bodies, strip, &pebble_of_chunk, n_bodies, energy)
+    });
     let mut energies = Vec::with_capacity(n_chunks);
     let mut deferred_chunks = Vec::new();
     // In chunk order (the strips are in chunk order): the sum does not depend on the strips.
@@ -320,6 +319,31 @@ struct StripResult {
     done: Vec<(usize, BodyEnergy)>,
     left: Vec<usize>,
     contact_energy: Vec<PebbleAccum>,
+}
+
+/// Runs strip `s` on thread `s` of the current pool when there is one strip per thread, so that
+/// a strip's data stays in its core's cache from step to step (work stealing would hand the
+/// strips to whichever thread comes first, and the data would move between the cores); the
+/// results in strip order.
+fn run_strips_on_own_threads<T: Send, R: Send>(
+    strips: Vec<T>,
+    run: impl Fn(T) -> R + Sync + Send,
+) -> Vec<R> {
+    if strips.len() == 1 || strips.len() != rayon::current_num_threads() {
+        return strips.into_par_iter().map(run).collect();
+    }
+    let cells: Vec<std::sync::Mutex<Option<T>>> = strips
+        .into_iter()
+        .map(|s| std::sync::Mutex::new(Some(s)))
+        .collect();
+    rayon::broadcast(|ctx| {
+        let strip = cells[ctx.index()]
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+            .take()
+            .expect("one strip per thread, each taken once");
+        run(strip)
+    })
 }
 
 /// The pieces of `slice` at the given ascending, disjoint ranges.
