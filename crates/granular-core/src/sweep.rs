@@ -453,3 +453,27 @@ fn run_strip(
         contact_energy,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::run_strips_on_own_threads;
+
+    /// Strip s runs on thread s of the pool, every step the same (the point of the function: a
+    /// strip's data stays in one core's cache), and the results come back in strip order.
+    #[test]
+    fn each_strip_runs_on_its_own_thread() {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(3)
+            .build()
+            .unwrap();
+        for _ in 0..20 {
+            let ran = pool.install(|| {
+                run_strips_on_own_threads(vec![10, 11, 12], |s| (s, rayon::current_thread_index()))
+            });
+            assert_eq!(ran, vec![(10, Some(0)), (11, Some(1)), (12, Some(2))]);
+        }
+        // Not one strip per thread: any thread, still in strip order.
+        let ran = pool.install(|| run_strips_on_own_threads(vec![1, 2], |s| s * 2));
+        assert_eq!(ran, vec![2, 4]);
+    }
+}

@@ -67,7 +67,8 @@ pub fn wall_hit(elements: &[WallElement], index: usize, p: Vec2, range: Real) ->
             }
             let d = p - point;
             let distance = d.norm();
-            if !(distance < range) || distance <= 0.0 {
+            // A NaN distance is out of range.
+            if distance.is_nan() || distance >= range || distance <= 0.0 {
                 return None;
             }
             let neighbour = if is_start {
