@@ -245,54 +245,41 @@ pub(crate) fn forces_and_bodies(
             .iter()
             .map(|&c| c * BODY_CHUNK..((c + 1) * BODY_CHUNK).min(n_bodies))
             .collect();
-        let pieces = (
-            pick(&mut b.pos, &body_ranges),
-            pick(&mut b.angle, &body_ranges),
-            pick(&mut b.vel, &body_ranges),
-            pick(&mut b.omega, &body_ranges),
-            pick(&mut b.force, &body_ranges),
-            pick(&mut b.torque, &body_ranges),
-            pick(&mut p.force, &pebble_ranges),
-            pick(&mut p.torque, &pebble_ranges),
-            pick(&mut next.pos, &pebble_ranges),
-            pick(&mut next.vel, &pebble_ranges),
-            pick(&mut next.omega, &pebble_ranges),
-        );
+        let mut pos = pick(&mut b.pos, &body_ranges).into_iter();
+        let mut angle = pick(&mut b.angle, &body_ranges).into_iter();
+        let mut vel = pick(&mut b.vel, &body_ranges).into_iter();
+        let mut omega = pick(&mut b.omega, &body_ranges).into_iter();
+        let mut force = pick(&mut b.force, &body_ranges).into_iter();
+        let mut torque = pick(&mut b.torque, &body_ranges).into_iter();
+        let mut pf = pick(&mut p.force, &pebble_ranges).into_iter();
+        let mut pt = pick(&mut p.torque, &pebble_ranges).into_iter();
+        let mut np = pick(&mut next.pos, &pebble_ranges).into_iter();
+        let mut nv = pick(&mut next.vel, &pebble_ranges).into_iter();
+        let mut nw = pick(&mut next.omega, &pebble_ranges).into_iter();
+        let chunks: Vec<(usize, BodyChunk)> = deferred_chunks
+            .iter()
+            .map(|&c| {
+                let chunk = BodyChunk {
+                    first_body: c * BODY_CHUNK,
+                    pos: pos.next().unwrap(),
+                    angle: angle.next().unwrap(),
+                    vel: vel.next().unwrap(),
+                    omega: omega.next().unwrap(),
+                    force: force.next().unwrap(),
+                    torque: torque.next().unwrap(),
+                    pebble_force: pf.next().unwrap(),
+                    pebble_torque: pt.next().unwrap(),
+                    next_pos: np.next().unwrap(),
+                    next_vel: nv.next().unwrap(),
+                    next_omega: nw.next().unwrap(),
+                };
+                (c, chunk)
+            })
+            .collect();
         let slots = &pairs.slots;
-        let late: Vec<(usize, BodyEnergy)> = (
-            deferred_chunks.clone(),
-            pieces.0,
-            pieces.1,
-            pieces.2,
-            pieces.3,
-            pieces.4,
-            pieces.5,
-            pieces.6,
-            pieces.7,
-            pieces.8,
-            pieces.9,
-            pieces.10,
-        )
+        let late: Vec<(usize, BodyEnergy)> = chunks
             .into_par_iter()
-            .map(
-                |(c, pos, angle, vel, omega, force, torque, pf, pt, np, nv, nw)| {
-                    let chunk = BodyChunk {
-                        first_body: c * BODY_CHUNK,
-                        pos,
-                        angle,
-                        vel,
-                        omega,
-                        force,
-                        torque,
-                        pebble_force: pf,
-                        pebble_torque: pt,
-                        next_pos: np,
-                        next_vel: nv,
-                        next_omega: nw,
-                    };
-                    (c, bodies.chunk(chunk, slots, 0))
-                },
-            )
+            .map(|(c, chunk)| (c, bodies.chunk(chunk, slots, 0)))
             .collect();
         energies.extend(late);
         energies.sort_by_key(|e| e.0);

@@ -291,3 +291,31 @@ fn integrate_chunk<const SINGLE: bool, const E: bool>(
     e.max_displacement_squared = displacement2;
     e
 }
+
+#[cfg(test)]
+mod tests {
+    use super::{max_keeping_nan, BodyEnergy};
+    use crate::math::Real;
+
+    /// Regression (session 4): the running maxima went through `f64::max`, which drops a NaN,
+    /// so a blown-up body could hide behind a finite maximum and pass the instability check.
+    #[test]
+    fn maxima_keep_a_nan_from_either_side() {
+        assert!(max_keeping_nan(Real::NAN, 1.0).is_nan());
+        assert!(max_keeping_nan(1.0, Real::NAN).is_nan());
+        assert_eq!(max_keeping_nan(1.0, 2.0), 2.0);
+        assert_eq!(max_keeping_nan(3.0, 2.0), 3.0);
+        let blown = BodyEnergy {
+            max_speed: Real::NAN,
+            ..BodyEnergy::default()
+        };
+        let calm = BodyEnergy {
+            max_speed: 5.0,
+            max_displacement_squared: 1.0,
+            ..BodyEnergy::default()
+        };
+        assert!((calm + blown).max_speed.is_nan());
+        assert!((blown + calm).max_speed.is_nan());
+        assert_eq!((calm + blown).max_displacement_squared, 1.0);
+    }
+}
