@@ -18,11 +18,6 @@ pub struct CpuPipeline {
     next: NextKinematics,
     /// Use the scalar pair kernel (the batched kernel's reference) instead of the batched one.
     pub(crate) scalar_kernel: bool,
-    /// Found by [`CpuPipeline::step`] for the steps it takes (nothing else changes the state
-    /// meanwhile): whether any body load is other than +0.0, and whether every pebble sits at its
-    /// body's centre.
-    applied_loads: bool,
-    centred_pebbles: bool,
     /// Wall-clock seconds spent per stage since creation.
     pub stage_times: StageTimes,
 }
@@ -111,20 +106,23 @@ impl CpuPipeline {
     /// Advances the state by `n` steps.
     pub fn step(&mut self, state: &mut State, n: u64) -> Result<StepReport> {
         self.prepare(state)?;
+        // Found once for the steps of this call (nothing else changes the state meanwhile):
+        // whether any body load is other than +0.0, and whether every pebble sits at its body's
+        // centre.
         let b = &state.particles.bodies;
-        self.applied_loads = b
+        let applied_loads = b
             .applied_force
             .iter()
             .any(|f| f.x.to_bits() != 0 || f.y.to_bits() != 0)
             || b.applied_torque.iter().any(|t| t.to_bits() != 0);
-        self.centred_pebbles = state
+        let centred_pebbles = state
             .particles
             .pebbles
             .offset
             .iter()
             .all(|o| o.x == 0.0 && o.y == 0.0);
         for _ in 0..n {
-            self.single_step(state)?;
+            self.single_step(state, applied_loads, centred_pebbles)?;
         }
         Ok(StepReport {
             steps: n,
@@ -134,7 +132,12 @@ impl CpuPipeline {
         })
     }
 
-    fn single_step(&mut self, state: &mut State) -> Result<()> {
+    fn single_step(
+        &mut self,
+        state: &mut State,
+        applied_loads: bool,
+        centred_pebbles: bool,
+    ) -> Result<()> {
         let params = state.params;
         if let TimeStep::Auto { safety } = params.time_step {
             if state.step % params.time_step_interval == 0 && state.step > 0 {
@@ -172,8 +175,8 @@ impl CpuPipeline {
             dt,
             track_energy: params.track_energy,
             batched: !self.scalar_kernel,
-            applied_loads: self.applied_loads,
-            centred_pebbles: self.centred_pebbles,
+            applied_loads,
+            centred_pebbles,
         };
         let swept = forces_and_bodies(
             &mut state.particles,

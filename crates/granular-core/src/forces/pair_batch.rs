@@ -325,11 +325,6 @@ fn flush<const E: bool, const L: u8>(
             a.damping += batch.apart_damping[k];
             continue;
         }
-        if E && batch.pending[k] {
-            let a = &mut out.acc[o];
-            a.slip_particle += solved.settle_friction[k];
-            a.damping += solved.settle_damping[k];
-        }
         let slot = &mut out.pair_slots[s];
         let f = Vec2::new(solved.fx[k], solved.fy[k]);
         slot.force = f;
@@ -344,17 +339,19 @@ fn flush<const E: bool, const L: u8>(
                 normal_damping_force: solved.damping_normal[k],
                 shear_damping_force: solved.damping_shear[k],
             };
+            // Per term in the scalar kernel's order: last step's work settled, then this step's.
             let a = &mut out.acc[o];
+            if batch.pending[k] {
+                a.slip_particle += solved.settle_friction[k];
+                a.damping += solved.settle_damping[k];
+            }
             a.slip_particle += solved.record_friction[k];
             a.damping += solved.record_damping[k];
-        }
-        out.force[o] += f;
-        out.torque[o] += solved.torque_own[k];
-        if E {
-            let a = &mut out.acc[o];
             a.strain_normal += solved.strain_normal[k];
             a.strain_shear += solved.strain_shear[k];
         }
+        out.force[o] += f;
+        out.torque[o] += solved.torque_own[k];
     }
     batch.clear();
 }
