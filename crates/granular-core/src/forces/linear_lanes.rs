@@ -32,7 +32,7 @@ fn put(dst: &mut [Real; BATCH], base: usize, value: &Lanes) {
 /// their work, compute on stale inputs and are not used. Compiled once more for AVX2 and
 /// AVX-512 (`multiversion` picks the clone at run time; no FMA, so the results do not change).
 #[multiversion::multiversion(targets("x86_64+avx512f", "x86_64+avx2"))]
-pub(super) fn solve<const E: bool>(
+pub(super) fn solve<const E: bool, const ALL: bool>(
     pp: &PairParams,
     b: &Batch,
     len: usize,
@@ -42,12 +42,14 @@ pub(super) fn solve<const E: bool>(
 ) {
     let groups = len.div_ceil(LANES).min(BATCH / LANES);
     for g in 0..groups {
-        solve_group::<E>(pp, b, g * LANES, dt, dt_previous, out);
+        solve_group::<E, ALL>(pp, b, g * LANES, dt, dt_previous, out);
     }
 }
 
+/// One group of lanes; `ALL`: the batch holds pairs that do not touch, which get zeros (force,
+/// moments and history: what `clear_apart` leaves).
 #[inline(always)]
-fn solve_group<const E: bool>(
+fn solve_group<const E: bool, const ALL: bool>(
     pp: &PairParams,
     b: &Batch,
     base: usize,
@@ -146,6 +148,20 @@ fn solve_group<const E: bool>(
     let fy = lanes(|l| normal_force[l] * ny[l] + shear_force[l] * ty[l]);
     let torque_own = lanes(|l| (arm_ix[l] * fy[l] - arm_iy[l] * fx[l]) + rolling_moment[l]);
     let torque_other = lanes(|l| (arm_jx[l] * -fy[l] - arm_jy[l] * -fx[l]) - rolling_moment[l]);
+    let (fx, fy, torque_own, torque_other, shear_new, rolling_history) = if ALL {
+        let touching: [bool; LANES] = std::array::from_fn(|l| dist2[l] < rsum[l] * rsum[l]);
+        let keep = |x: Lanes| lanes(|l| if touching[l] { x[l] } else { 0.0 });
+        (
+            keep(fx),
+            keep(fy),
+            keep(torque_own),
+            keep(torque_other),
+            keep(shear_new),
+            keep(rolling_history),
+        )
+    } else {
+        (fx, fy, torque_own, torque_other, shear_new, rolling_history)
+    };
     put(&mut out.fx, base, &fx);
     put(&mut out.fy, base, &fy);
     put(&mut out.torque_own, base, &torque_own);

@@ -147,9 +147,7 @@ impl<'a> ForceStage<'a> {
                     (true, true) => {
                         pair_batch::chunk_forces_batched::<true, { $l }>(ctx, ps, ws, first, rows)
                     }
-                    (true, false) => {
-                        pair_batch::chunk_forces_batched::<false, { $l }>(ctx, ps, ws, first, rows)
-                    }
+                    (true, false) => pair_batch::chunk_forces_flat::<{ $l }>(ctx, ps, ws, first, rows),
                     (false, true) => chunk_forces::<true, { $l }>(ctx, ps, ws, first, rows),
                     (false, false) => chunk_forces::<false, { $l }>(ctx, ps, ws, first, rows),
                 }
@@ -317,14 +315,18 @@ fn row_forces<const E: bool, const L: u8>(
     (f, t)
 }
 
-/// A candidate pair that does not touch (any more): no history, force or moment. Written only
-/// where something changes: most candidate pairs stay apart for many steps.
+/// A candidate pair that does not touch (any more): no history, force or moment (+0.0 each).
+/// Written only where a bit changes: most candidate pairs stay apart for many steps. (Bits, not
+/// values: a -0.0 left behind would differ from the +0.0 that the flat kernel writes.)
 #[inline(always)]
 pub(crate) fn clear_apart(slot: &mut PairSlot) {
-    if slot.torque_other != 0.0
-        || slot.force != Vec2::zeros()
-        || slot.history != ContactHistory::default()
-    {
+    let h = &slot.history;
+    let bits = slot.torque_other.to_bits()
+        | slot.force.x.to_bits()
+        | slot.force.y.to_bits()
+        | h.shear_force.to_bits()
+        | h.rolling_moment.to_bits();
+    if bits != 0 {
         slot.history = ContactHistory::default();
         slot.force = Vec2::zeros();
         slot.torque_other = 0.0;

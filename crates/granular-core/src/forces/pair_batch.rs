@@ -83,11 +83,14 @@ pub(super) struct Solved {
 struct Scratch {
     batch: Batch,
     solved: Solved,
+    /// The flat kernel's pebble (within the chunk) of each slot of the chunk.
+    slot_owner: Vec<u32>,
 }
 
 thread_local! {
     static SCRATCH: std::cell::RefCell<Box<Scratch>> = std::cell::RefCell::new(Box::new(Scratch {
         batch: Batch::new(),
+        slot_owner: Vec::new(),
         solved: Solved {
             fx: [0.0; BATCH],
             fy: [0.0; BATCH],
@@ -162,7 +165,6 @@ pub(super) fn chunk_forces_batched<const E: bool, const L: u8>(
     mut out: ChunkRows,
 ) {
     let pair_base = pair_start[first] as usize;
-    let wall_base = wall_start[first] as usize;
     let n_materials = ctx.materials.materials.len() as u32;
     out.force.fill(Vec2::zeros());
     out.torque.fill(0.0);
@@ -172,7 +174,7 @@ pub(super) fn chunk_forces_batched<const E: bool, const L: u8>(
     let (pos, vel, omega) = (&ctx.p.pos[..n], &ctx.p.vel[..n], &ctx.p.omega[..n]);
     let (radius, material, body) = (&ctx.p.radius[..n], &ctx.p.material[..n], &ctx.p.body[..n]);
     SCRATCH.with_borrow_mut(|scratch| {
-        let Scratch { batch, solved } = &mut **scratch;
+        let Scratch { batch, solved, .. } = &mut **scratch;
         batch.clear();
         for k in 0..out.force.len() {
             let i = first + k;
@@ -213,7 +215,7 @@ pub(super) fn chunk_forces_batched<const E: bool, const L: u8>(
                         b.len = m + 1;
                         clear_apart(slot);
                         if b.len == BATCH {
-                            flush::<E, L>(ctx, batch, solved, &mut out);
+                            flush::<E, L, false>(ctx, batch, solved, &mut out);
                         }
                         continue;
                     }
@@ -256,12 +258,25 @@ pub(super) fn chunk_forces_batched<const E: bool, const L: u8>(
                 b.rolling[m] = slot.history.rolling_moment;
                 b.len = m + 1;
                 if b.len == BATCH {
-                    flush::<E, L>(ctx, batch, solved, &mut out);
+                    flush::<E, L, false>(ctx, batch, solved, &mut out);
                 }
             }
         }
-        flush::<E, L>(ctx, batch, solved, &mut out);
+        flush::<E, L, false>(ctx, batch, solved, &mut out);
     });
+    wall_rows::<E, L>(ctx, wall_start, first, &mut out);
+}
+
+/// The chunk's wall rows, after its pair rows: each pebble's wall slots, in slot order, added to
+/// its own-row sums.
+#[inline(always)]
+fn wall_rows<const E: bool, const L: u8>(
+    ctx: &Ctx,
+    wall_start: &[u32],
+    first: usize,
+    out: &mut ChunkRows,
+) {
+    let wall_base = wall_start[first] as usize;
     let mut unused = PebbleAccum::default();
     for k in 0..out.force.len() {
         let i = first + k;
@@ -280,10 +295,101 @@ pub(super) fn chunk_forces_batched<const E: bool, const L: u8>(
     }
 }
 
-/// Solves the batch, writes its slots and adds its forces (and energy terms) to their pebbles
-/// (in batch order, which is slot order); empties it.
+/// One chunk of pebbles without the energy ledger: every pair slot of the chunk goes into the
+/// batches, apart or touching, in one flat pass over the chunk's slots; the solver gives a pair
+/// that does not touch no force, moment or history (+0.0 each, what `clear_apart` leaves), and
+/// adding +0.0 to a pebble's sum changes no bit (a sum that starts at +0.0 is never -0.0), so
+/// the result is bitwise that of [`chunk_forces_batched`] and of the scalar kernel. Why: the
+/// loop per pebble over its row ends at a data-dependent count and the test whether a pair
+/// touches goes either way, two branches mispredicted about once per pebble; this pass has
+/// neither (the solver does the work of the apart slots too, about a fifth more).
 #[inline(always)]
-fn flush<const E: bool, const L: u8>(
+pub(super) fn chunk_forces_flat<const L: u8>(
+    ctx: &Ctx,
+    pair_start: &[u32],
+    wall_start: &[u32],
+    first: usize,
+    mut out: ChunkRows,
+) {
+    let n_pebbles = out.force.len();
+    let pair_base = pair_start[first] as usize;
+    let n_slots = out.pair_slots.len();
+    let n_materials = ctx.materials.materials.len() as u32;
+    out.force.fill(Vec2::zeros());
+    out.torque.fill(0.0);
+    // Every pebble array resliced to one length (one bounds check for all).
+    let n = ctx.p.pos.len();
+    let (pos, vel, omega) = (&ctx.p.pos[..n], &ctx.p.vel[..n], &ctx.p.omega[..n]);
+    let (radius, material, body) = (&ctx.p.radius[..n], &ctx.p.material[..n], &ctx.p.body[..n]);
+    let mass = ctx.mass;
+    SCRATCH.with_borrow_mut(|scratch| {
+        let Scratch {
+            batch,
+            solved,
+            slot_owner,
+        } = &mut **scratch;
+        // The pebble of each slot: a running count of the rows begun at or before it.
+        slot_owner.clear();
+        slot_owner.resize(n_slots + 1, 0);
+        for &row in &pair_start[first + 1..first + n_pebbles] {
+            slot_owner[row as usize - pair_base] += 1;
+        }
+        let mut owner = 0;
+        for o in slot_owner.iter_mut() {
+            owner += *o;
+            *o = owner;
+        }
+        for group in (0..n_slots).step_by(BATCH) {
+            let len = BATCH.min(n_slots - group);
+            let b = &mut *batch;
+            b.clear();
+            b.any_touching = true;
+            let first_i = first + slot_owner[group] as usize;
+            let first_j = out.pair_slots[group].other as usize;
+            b.first_pair = material[first_i] * n_materials + material[first_j];
+            for m in 0..len {
+                let s = group + m;
+                let k = slot_owner[s] as usize;
+                let i = first + k;
+                let slot = &out.pair_slots[s];
+                let j = slot.other as usize;
+                let (ri, rj) = (radius[i], radius[j]);
+                let d = pos[i] - pos[j];
+                let pair = material[i] * n_materials + material[j];
+                b.uniform &= pair == b.first_pair;
+                b.slot[m] = s as u32;
+                b.owner[m] = k as u32;
+                b.pair[m] = pair;
+                b.dx[m] = d.x;
+                b.dy[m] = d.y;
+                b.dist2[m] = d.norm_squared();
+                b.rsum[m] = ri + rj;
+                b.ri[m] = ri;
+                b.rj[m] = rj;
+                let (vi, vj) = (vel[i], vel[j]);
+                b.vix[m] = vi.x;
+                b.viy[m] = vi.y;
+                b.wi[m] = omega[i];
+                b.vjx[m] = vj.x;
+                b.vjy[m] = vj.y;
+                b.wj[m] = omega[j];
+                b.mi[m] = mass[body[i] as usize];
+                b.mj[m] = mass[body[j] as usize];
+                b.shear[m] = slot.history.shear_force;
+                b.rolling[m] = slot.history.rolling_moment;
+            }
+            b.len = len;
+            flush::<false, L, true>(ctx, batch, solved, &mut out);
+        }
+    });
+    wall_rows::<false, L>(ctx, wall_start, first, &mut out);
+}
+
+/// Solves the batch, writes its slots and adds its forces (and energy terms) to their pebbles
+/// (in batch order, which is slot order); empties it. `ALL`: the batch holds apart pairs too
+/// (the flat kernel), which get zeros.
+#[inline(always)]
+fn flush<const E: bool, const L: u8, const ALL: bool>(
     ctx: &Ctx,
     batch: &mut Batch,
     solved: &mut Solved,
@@ -300,11 +406,11 @@ fn flush<const E: bool, const L: u8>(
     } else if batch.uniform {
         let pp = &table[batch.first_pair as usize];
         if super::law::<L>(pp) == LawKind::Linear {
-            linear_lanes::solve::<E>(pp, batch, len, dt, dt_previous, solved);
+            linear_lanes::solve::<E, ALL>(pp, batch, len, dt, dt_previous, solved);
         } else {
             for k in 0..len {
                 if !(E && batch.settle_only[k]) {
-                    solve_one::<E, L>(pp, batch, k, dt, dt_previous, solved);
+                    solve_one::<E, L, ALL>(pp, batch, k, dt, dt_previous, solved);
                 }
             }
         }
@@ -312,7 +418,7 @@ fn flush<const E: bool, const L: u8>(
         for k in 0..len {
             if !(E && batch.settle_only[k]) {
                 let pp = &table[batch.pair[k] as usize];
-                solve_one::<E, L>(pp, batch, k, dt, dt_previous, solved);
+                solve_one::<E, L, ALL>(pp, batch, k, dt, dt_previous, solved);
             }
         }
     }
@@ -356,9 +462,10 @@ fn flush<const E: bool, const L: u8>(
     batch.clear();
 }
 
-/// Pair `k` of the batch, through the scalar kernel's definition.
+/// Pair `k` of the batch, through the scalar kernel's definition (`ALL`: zeros if it does not
+/// touch).
 #[inline(always)]
-fn solve_one<const E: bool, const L: u8>(
+fn solve_one<const E: bool, const L: u8, const ALL: bool>(
     pp: &PairParams,
     b: &Batch,
     k: usize,
@@ -366,6 +473,15 @@ fn solve_one<const E: bool, const L: u8>(
     dt_previous: Real,
     out: &mut Solved,
 ) {
+    if ALL && !(b.dist2[k] < b.rsum[k] * b.rsum[k]) {
+        out.fx[k] = 0.0;
+        out.fy[k] = 0.0;
+        out.torque_own[k] = 0.0;
+        out.torque_other[k] = 0.0;
+        out.shear[k] = 0.0;
+        out.rolling[k] = 0.0;
+        return;
+    }
     let frame = PairFrame::new(
         Vec2::new(b.dx[k], b.dy[k]),
         b.dist2[k],

@@ -187,19 +187,31 @@ fn integrate_chunk<const SINGLE: bool, const E: bool>(
     let (gravity, alpha, c, dt) = (sh.gravity, sh.damping.local, sh.damping.viscous_rate, sh.dt);
     let start = sh.pebble_start;
     let mut e = BodyEnergy::default();
-    let mut speed2: Real = 0.0;
-    let mut displacement2: Real = 0.0;
+    // Every array resliced to the chunk (bodies: n, pebbles: n_local, n with SINGLE), so that
+    // one bounds check covers all arrays of a length.
+    let n = pos.len();
+    let (angle, vel, omega) = (&mut angle[..n], &mut vel[..n], &mut omega[..n]);
+    let (force, torque) = (&mut force[..n], &mut torque[..n]);
+    let bodies = first_body..first_body + n;
+    let mass = &sh.mass[bodies.clone()];
+    let inertia = &sh.inertia[bodies.clone()];
+    let fixed = &sh.fixed[bodies.clone()];
+    let applied_force = sh.applied_force.get(bodies.clone()).unwrap_or(&[]);
+    let applied_torque = sh.applied_torque.get(bodies).unwrap_or(&[]);
     let first_pebble = start[first_body] as usize;
-    let n_local = pp.len();
-    let pebble_pos = &sh.pebble_pos[first_pebble..first_pebble + n_local];
+    let n_local = if SINGLE { n } else { pp.len() };
+    let pebbles_of_chunk = first_pebble..first_pebble + n_local;
+    let (pf, pt) = (&mut pf[..n_local], &mut pt[..n_local]);
+    let (pp, pv, pw) = (&mut pp[..n_local], &mut pv[..n_local], &mut pw[..n_local]);
+    let pebble_pos = &sh.pebble_pos[pebbles_of_chunk.clone()];
+    let lower_start = &sh.lower_start[first_pebble..first_pebble + n_local + 1];
+    let offsets = sh.offsets.get(pebbles_of_chunk.clone()).unwrap_or(&[]);
     // The build positions of this chunk's pebbles (none before the first build).
-    let built = sh
-        .built
-        .get(first_pebble..first_pebble + n_local)
-        .unwrap_or(&[]);
-    for k in 0..pos.len() {
+    let built = sh.built.get(pebbles_of_chunk).unwrap_or(&[]);
+    gather_lower_slots(&lower_start[..n_local + 1], sh.lower_slot, slots, slot_base, pf, pt);
+    for k in 0..n {
         let body = first_body + k;
-        let (m, inertia, fixed) = (sh.mass[body], sh.inertia[body], sh.fixed[body]);
+        let (m, inertia, fixed) = (mass[k], inertia[k], fixed[k]);
         let pebbles = if SINGLE {
             k..k + 1
         } else {
@@ -209,28 +221,14 @@ fn integrate_chunk<const SINGLE: bool, const E: bool>(
         let mut f_contact = Vec2::zeros();
         let mut t_contact = 0.0;
         for local in pebbles.clone() {
-            let q = first_pebble + local;
-            let mut fq = pf[local];
-            let mut tq = pt[local];
-            let lower = sh.lower_start[q] as usize..sh.lower_start[q + 1] as usize;
-            for &s in &sh.lower_slot[lower] {
-                let slot = &slots[s as usize - slot_base];
-                fq -= slot.force;
-                tq += slot.torque_other;
-            }
-            pf[local] = fq;
-            pt[local] = tq;
+            let (fq, tq) = (pf[local], pt[local]);
             f_contact += fq;
             t_contact += cross(pebble_pos[local] - pos[k], fq) + tq;
         }
         force[k] = f_contact;
         torque[k] = t_contact;
-        let f_applied = sh
-            .applied_force
-            .get(body)
-            .copied()
-            .unwrap_or_else(Vec2::zeros);
-        let t_applied = sh.applied_torque.get(body).copied().unwrap_or(0.0);
+        let f_applied = applied_force.get(k).copied().unwrap_or_else(Vec2::zeros);
+        let t_applied = applied_torque.get(k).copied().unwrap_or(0.0);
         let f = f_contact + m * gravity + f_applied;
         let t_total = t_contact + t_applied;
         let v: Vec2 = vel[k];
@@ -263,16 +261,13 @@ fn integrate_chunk<const SINGLE: bool, const E: bool>(
             e.kinetic_translation += 0.5 * m * v_new.norm_squared();
             e.kinetic_rotation += 0.5 * inertia * w_new * w_new;
         }
-        // sqrt is monotonic: the largest speed is the root of the largest square.
-        speed2 = max_keeping_nan(speed2, v_new.norm_squared());
         vel[k] = v_new;
         omega[k] = w_new;
         pos[k] += v_new * dt;
         angle[k] += w_new * dt;
         // Move the pebbles with the body.
         for local in pebbles {
-            let q = first_pebble + local;
-            let offset = sh.offsets.get(q).copied().unwrap_or_else(Vec2::zeros);
+            let offset = offsets.get(local).copied().unwrap_or_else(Vec2::zeros);
             if offset.x == 0.0 && offset.y == 0.0 {
                 pp[local] = pos[k];
                 pv[local] = v_new;
@@ -282,14 +277,69 @@ fn integrate_chunk<const SINGLE: bool, const E: bool>(
                 pv[local] = v_new + omega_cross(w_new, arm);
             }
             pw[local] = w_new;
-            if let Some(p0) = built.get(local) {
-                displacement2 = max_keeping_nan(displacement2, (pp[local] - p0).norm_squared());
-            }
         }
     }
-    e.max_speed = speed2.sqrt();
-    e.max_displacement_squared = displacement2;
+    // The maxima after the loop, not in it: a running maximum there is a chain from body to
+    // body that the compiler keeps in memory (the loop has too many live values).
+    // sqrt is monotonic: the largest speed is the root of the largest square.
+    e.max_speed = largest_keeping_nan(vel.iter().map(|v| v.norm_squared())).sqrt();
+    e.max_displacement_squared = if built.is_empty() {
+        0.0
+    } else {
+        largest_keeping_nan(pp.iter().zip(built).map(|(p, p0)| (p - p0).norm_squared()))
+    };
     e
+}
+
+/// Adds each pebble's lower-triangle slots (`lower_start`: the chunk's pebbles' row starts in
+/// `lower_slot`, one more than pebbles) to its own-row sums `pf` / `pt`, in row order: the force
+/// on the pebble is minus the slot's, the moment the slot's `torque_other`. One flat pass over
+/// the chunk's entries, not a loop per pebble: that loop's end depends on the data, a branch
+/// mispredicted about once per pebble.
+#[inline(always)]
+fn gather_lower_slots(
+    lower_start: &[u32],
+    lower_slot: &[u32],
+    slots: &[PairSlot],
+    slot_base: usize,
+    pf: &mut [Vec2],
+    pt: &mut [Real],
+) {
+    let n = pf.len();
+    let first = lower_start[0] as usize;
+    let entries = &lower_slot[first..lower_start[n] as usize];
+    LOWER_ROWS.with_borrow_mut(|starts| {
+        // starts[e]: how many pebbles after the first have their row begin at entry e; the
+        // running sum is then the pebble of entry e.
+        starts.clear();
+        starts.resize(entries.len() + 1, 0);
+        for &row in &lower_start[1..n] {
+            starts[row as usize - first] += 1;
+        }
+        let mut pebble = 0usize;
+        for (&s, &rows_begun) in entries.iter().zip(starts.iter()) {
+            pebble += rows_begun as usize;
+            let slot = &slots[s as usize - slot_base];
+            pf[pebble] -= slot.force;
+            pt[pebble] += slot.torque_other;
+        }
+    });
+}
+
+thread_local! {
+    /// Scratch of [`gather_lower_slots`] (kept between calls).
+    static LOWER_ROWS: std::cell::RefCell<Vec<u32>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// The largest of non-negative values (0 for none), NaN if any is; four running maxima, so
+/// that no step waits on the one before.
+#[inline(always)]
+fn largest_keeping_nan(values: impl Iterator<Item = Real>) -> Real {
+    let mut m = [0.0; 4];
+    for (k, x) in values.enumerate() {
+        m[k % 4] = max_keeping_nan(m[k % 4], x);
+    }
+    max_keeping_nan(max_keeping_nan(m[0], m[1]), max_keeping_nan(m[2], m[3]))
 }
 
 #[cfg(test)]
