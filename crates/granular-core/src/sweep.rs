@@ -21,6 +21,7 @@ use crate::math::{Real, Vec2};
 use crate::state::BodyDamping;
 use crate::wall::WallSet;
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 
 /// Bodies per chunk (fixed: the energy sums run chunk by chunk).
 pub const BODY_CHUNK: usize = 256;
@@ -312,6 +313,12 @@ struct StripResult {
 /// a strip's data stays in its core's cache from step to step (work stealing would hand the
 /// strips to whichever thread comes first, and the data would move between the cores); the
 /// results in strip order.
+///
+/// No thread falls asleep between the strips of two steps: a strip done waits, awake, for the
+/// others (at most [`WAIT_FOR_STRIPS`]), and after the strips the other threads wait, awake, for
+/// the next call (at most [`WAIT_AWAKE`]); not where the pool has more threads than cores. A rayon worker with nothing to do soon sleeps, and on this project's
+/// 2-core virtual machine waking it took 10-40 us at the start of a step and as long again at
+/// its end, a fifth of a 2-thread step.
 fn run_strips_on_own_threads<T: Send, R: Send>(
     strips: Vec<T>,
     run: impl Fn(T) -> R + Sync + Send,
@@ -319,18 +326,88 @@ fn run_strips_on_own_threads<T: Send, R: Send>(
     if strips.len() == 1 || strips.len() != rayon::current_num_threads() {
         return strips.into_par_iter().map(run).collect();
     }
+    let n_strips = strips.len();
     let cells: Vec<std::sync::Mutex<Option<T>>> = strips
         .into_iter()
         .map(|s| std::sync::Mutex::new(Some(s)))
         .collect();
-    rayon::broadcast(|ctx| {
+    let finished = AtomicUsize::new(0);
+    let awake = wait_awake_here();
+    STRIPS_HANDED_OUT.fetch_add(1, Ordering::Release);
+    let results = rayon::broadcast(|ctx| {
         let strip = cells[ctx.index()]
             .lock()
             .unwrap_or_else(std::sync::PoisonError::into_inner)
             .take()
             .expect("one strip per thread, each taken once");
-        run(strip)
-    })
+        let result = {
+            // Counted even if the strip panics (then nobody waits for it).
+            let _count = CountOnDrop(&finished);
+            run(strip)
+        };
+        if awake {
+            wait_awake(|| finished.load(Ordering::Acquire) == n_strips, WAIT_FOR_STRIPS);
+        }
+        result
+    });
+    if awake {
+        keep_workers_awake();
+    }
+    results
+}
+
+/// Whether threads wait awake: only when the pool has no more threads than the machine has
+/// cores (else a waiting thread would hold a core that a working one needs).
+fn wait_awake_here() -> bool {
+    static CORES: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
+    let cores = *CORES.get_or_init(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    rayon::current_num_threads() <= cores
+}
+
+/// Waits, awake, until `done` or for `limit`; yields the core at each turn, so that a thread
+/// that the machine's scheduler has put on the same core gets it.
+fn wait_awake(done: impl Fn() -> bool, limit: std::time::Duration) {
+    let start = std::time::Instant::now();
+    while !done() && start.elapsed() < limit {
+        std::thread::yield_now();
+    }
+}
+
+/// How long a thread done with its strip waits, awake, for the others (then rayon's latch
+/// takes over): far longer than a wake-up, short against a large system's strip.
+const WAIT_FOR_STRIPS: std::time::Duration = std::time::Duration::from_millis(1);
+
+/// How long the other threads wait, awake, for the next strips: longer than the sequential
+/// part of a step (~30 us), shorter than a neighbour-list rebuild, with which they may help.
+const WAIT_AWAKE: std::time::Duration = std::time::Duration::from_micros(150);
+
+/// Counts the hand-outs of strips; a new one releases the threads waiting since the last.
+/// (Shared by every pool: a hand-out in another pool only ends a wait early.)
+static STRIPS_HANDED_OUT: AtomicU64 = AtomicU64::new(0);
+
+/// Adds one to its counter when dropped.
+struct CountOnDrop<'a>(&'a AtomicUsize);
+
+impl Drop for CountOnDrop<'_> {
+    fn drop(&mut self) {
+        self.0.fetch_add(1, Ordering::Release);
+    }
+}
+
+/// Keeps the pool's threads other than the caller busy until the next hand-out of strips or
+/// for [`WAIT_AWAKE`], whichever comes first.
+fn keep_workers_awake() {
+    let handed_out = STRIPS_HANDED_OUT.load(Ordering::Acquire);
+    let caller = rayon::current_thread_index();
+    rayon::spawn_broadcast(move |ctx| {
+        if Some(ctx.index()) == caller {
+            return;
+        }
+        wait_awake(
+            || STRIPS_HANDED_OUT.load(Ordering::Acquire) != handed_out,
+            WAIT_AWAKE,
+        );
+    });
 }
 
 /// The pieces of `slice` at the given ascending, disjoint ranges.
@@ -462,5 +539,29 @@ mod tests {
         // Not one strip per thread: any thread, still in strip order.
         let ran = pool.install(|| run_strips_on_own_threads(vec![1, 2], |s| s * 2));
         assert_eq!(ran, vec![2, 4]);
+    }
+
+    /// A strip that panics: the panic reaches the caller at once (the other strip does not wait
+    /// for it: it counts as finished) and the pool works afterwards.
+    #[test]
+    fn a_panicking_strip_reaches_the_caller() {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap();
+        let start = std::time::Instant::now();
+        let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            pool.install(|| {
+                run_strips_on_own_threads(vec![0, 1], |s| {
+                    assert!(s == 0, "strip {s} fails");
+                    s
+                })
+            })
+        }));
+        assert!(outcome.is_err());
+        assert!(start.elapsed() < std::time::Duration::from_secs(1));
+        // The pool still works afterwards.
+        let ran = pool.install(|| run_strips_on_own_threads(vec![5, 6], |s| s + 1));
+        assert_eq!(ran, vec![6, 7]);
     }
 }

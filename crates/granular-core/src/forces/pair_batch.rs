@@ -473,7 +473,8 @@ fn solve_one<const E: bool, const L: u8, const ALL: bool>(
     dt_previous: Real,
     out: &mut Solved,
 ) {
-    if ALL && !(b.dist2[k] < b.rsum[k] * b.rsum[k]) {
+    let touching = b.dist2[k] < b.rsum[k] * b.rsum[k];
+    if ALL && !touching {
         out.fx[k] = 0.0;
         out.fy[k] = 0.0;
         out.torque_own[k] = 0.0;
