@@ -58,8 +58,10 @@ fn solve_group<const E: bool, const ALL: bool>(
     out: &mut Solved,
 ) {
     let at = |a: &[Real; BATCH]| -> Lanes { lanes(|l| a[base + l]) };
-    let (dx, dy, dist2, rsum) = (at(&b.dx), at(&b.dy), at(&b.dist2), at(&b.rsum));
-    let (ri, rj) = (at(&b.ri), at(&b.rj));
+    let (dx, dy, ri, rj) = (at(&b.dx), at(&b.dy), at(&b.ri), at(&b.rj));
+    // As the gather found them (Vec2::norm_squared: 0 + (x x + y y), the same bits).
+    let dist2 = lanes(|l| dx[l] * dx[l] + dy[l] * dy[l]);
+    let rsum = lanes(|l| ri[l] + rj[l]);
     let (vix, viy, wi) = (at(&b.vix), at(&b.viy), at(&b.wi));
     let (vjx, vjy, wj) = (at(&b.vjx), at(&b.vjy), at(&b.wj));
 

@@ -31,8 +31,6 @@ pub(super) struct Batch {
     pub(super) pair: [u32; BATCH],
     pub(super) dx: [Real; BATCH],
     pub(super) dy: [Real; BATCH],
-    pub(super) dist2: [Real; BATCH],
-    pub(super) rsum: [Real; BATCH],
     pub(super) ri: [Real; BATCH],
     pub(super) rj: [Real; BATCH],
     pub(super) vix: [Real; BATCH],
@@ -123,8 +121,6 @@ impl Batch {
             pair: [0; BATCH],
             dx: zero,
             dy: zero,
-            dist2: zero,
-            rsum: zero,
             ri: zero,
             rj: zero,
             vix: zero,
@@ -215,7 +211,7 @@ pub(super) fn chunk_forces_batched<const E: bool, const L: u8>(
                         b.len = m + 1;
                         clear_apart(slot);
                         if b.len == BATCH {
-                            flush::<E, L, false>(ctx, batch, solved, &mut out);
+                            flush::<E, L, false>(ctx, batch, solved, 0, &mut out);
                         }
                         continue;
                     }
@@ -241,8 +237,6 @@ pub(super) fn chunk_forces_batched<const E: bool, const L: u8>(
                 }
                 b.dx[m] = d.x;
                 b.dy[m] = d.y;
-                b.dist2[m] = dist2;
-                b.rsum[m] = rsum;
                 b.ri[m] = own.radius;
                 b.rj[m] = rj;
                 b.vix[m] = own.vel.x;
@@ -258,11 +252,11 @@ pub(super) fn chunk_forces_batched<const E: bool, const L: u8>(
                 b.rolling[m] = slot.history.rolling_moment;
                 b.len = m + 1;
                 if b.len == BATCH {
-                    flush::<E, L, false>(ctx, batch, solved, &mut out);
+                    flush::<E, L, false>(ctx, batch, solved, 0, &mut out);
                 }
             }
         }
-        flush::<E, L, false>(ctx, batch, solved, &mut out);
+        flush::<E, L, false>(ctx, batch, solved, 0, &mut out);
     });
     wall_rows::<E, L>(ctx, wall_start, first, &mut out);
 }
@@ -357,13 +351,10 @@ pub(super) fn chunk_forces_flat<const L: u8>(
                 let d = pos[i] - pos[j];
                 let pair = material[i] * n_materials + material[j];
                 b.uniform &= pair == b.first_pair;
-                b.slot[m] = s as u32;
                 b.owner[m] = k as u32;
                 b.pair[m] = pair;
                 b.dx[m] = d.x;
                 b.dy[m] = d.y;
-                b.dist2[m] = d.norm_squared();
-                b.rsum[m] = ri + rj;
                 b.ri[m] = ri;
                 b.rj[m] = rj;
                 let (vi, vj) = (vel[i], vel[j]);
@@ -379,7 +370,7 @@ pub(super) fn chunk_forces_flat<const L: u8>(
                 b.rolling[m] = slot.history.rolling_moment;
             }
             b.len = len;
-            flush::<false, L, true>(ctx, batch, solved, &mut out);
+            flush::<false, L, true>(ctx, batch, solved, group, &mut out);
         }
     });
     wall_rows::<false, L>(ctx, wall_start, first, &mut out);
@@ -387,12 +378,13 @@ pub(super) fn chunk_forces_flat<const L: u8>(
 
 /// Solves the batch, writes its slots and adds its forces (and energy terms) to their pebbles
 /// (in batch order, which is slot order); empties it. `ALL`: the batch holds apart pairs too
-/// (the flat kernel), which get zeros.
+/// (the flat kernel), which get zeros, and is the chunk's slots `group..` in order.
 #[inline(always)]
 fn flush<const E: bool, const L: u8, const ALL: bool>(
     ctx: &Ctx,
     batch: &mut Batch,
     solved: &mut Solved,
+    group: usize,
     out: &mut ChunkRows,
 ) {
     let len = batch.len.min(BATCH);
@@ -423,7 +415,7 @@ fn flush<const E: bool, const L: u8, const ALL: bool>(
         }
     }
     for k in 0..len {
-        let s = batch.slot[k] as usize;
+        let s = if ALL { group + k } else { batch.slot[k] as usize };
         let o = batch.owner[k] as usize;
         if E && batch.settle_only[k] {
             let a = &mut out.acc[o];
@@ -473,7 +465,9 @@ fn solve_one<const E: bool, const L: u8, const ALL: bool>(
     dt_previous: Real,
     out: &mut Solved,
 ) {
-    let touching = b.dist2[k] < b.rsum[k] * b.rsum[k];
+    // As the gather found them (Vec2::norm_squared: 0 + (x x + y y), the same bits).
+    let (dist2, rsum) = (b.dx[k] * b.dx[k] + b.dy[k] * b.dy[k], b.ri[k] + b.rj[k]);
+    let touching = dist2 < rsum * rsum;
     if ALL && !touching {
         out.fx[k] = 0.0;
         out.fy[k] = 0.0;
@@ -485,8 +479,8 @@ fn solve_one<const E: bool, const L: u8, const ALL: bool>(
     }
     let frame = PairFrame::new(
         Vec2::new(b.dx[k], b.dy[k]),
-        b.dist2[k],
-        b.rsum[k],
+        dist2,
+        rsum,
         b.ri[k],
         b.rj[k],
         Vec2::new(b.vix[k], b.viy[k]),
@@ -505,7 +499,7 @@ fn solve_one<const E: bool, const L: u8, const ALL: bool>(
         &frame,
         b.ri[k],
         b.rj[k],
-        b.rsum[k],
+        rsum,
         relative_spin,
         b.mi[k],
         b.mj[k],
