@@ -346,7 +346,10 @@ fn run_strips_on_own_threads<T: Send, R: Send>(
             run(strip)
         };
         if awake {
-            wait_awake(|| finished.load(Ordering::Acquire) == n_strips, WAIT_FOR_STRIPS);
+            wait_awake(
+                || finished.load(Ordering::Acquire) == n_strips,
+                WAIT_FOR_STRIPS,
+            );
         }
         result
     });

@@ -147,7 +147,9 @@ impl<'a> ForceStage<'a> {
                     (true, true) => {
                         pair_batch::chunk_forces_batched::<true, { $l }>(ctx, ps, ws, first, rows)
                     }
-                    (true, false) => pair_batch::chunk_forces_flat::<{ $l }>(ctx, ps, ws, first, rows),
+                    (true, false) => {
+                        pair_batch::chunk_forces_flat::<{ $l }>(ctx, ps, ws, first, rows)
+                    }
                     (false, true) => chunk_forces::<true, { $l }>(ctx, ps, ws, first, rows),
                     (false, false) => chunk_forces::<false, { $l }>(ctx, ps, ws, first, rows),
                 }
@@ -209,6 +211,23 @@ pub(crate) struct PebbleView<'a> {
     pub material: &'a [u32],
     /// Owning bodies.
     pub body: &'a [u32],
+}
+
+impl PebbleView<'_> {
+    /// Every array resliced to the length of `pos`: after the first index of a pebble the
+    /// compiler knows it is in bounds for the others (one bounds check for all).
+    #[inline(always)]
+    pub(crate) fn resliced(&self) -> Self {
+        let n = self.pos.len();
+        PebbleView {
+            pos: &self.pos[..n],
+            vel: &self.vel[..n],
+            omega: &self.omega[..n],
+            radius: &self.radius[..n],
+            material: &self.material[..n],
+            body: &self.body[..n],
+        }
+    }
 }
 
 /// Everything the force kernels share.

@@ -1,16 +1,18 @@
-//! The batched pair kernel (the hot loop of long runs and benchmarks). A chunk's touching pairs
-//! are gathered, in slot order, into structure-of-arrays batches; each batch is solved by one
-//! loop with no branch between pairs and no dependence from one pair to the next (the compiler
-//! vectorises it); the results are written back and summed per pebble in slot order. Every pair
-//! goes through the scalar kernel's own [`touching_pair`] (and, with the energy ledger,
-//! [`DeferredWork`]'s record and settle) and every sum runs in the same order - a pair that has
-//! just come apart but still owes last step's work takes its place in the batch to settle it -
-//! so the result is bitwise that of the scalar kernel (`tests` below checks it).
+//! The batched pair kernels (the hot loop of long runs and benchmarks). A chunk's pairs are
+//! gathered, in slot order, into structure-of-arrays batches - with the energy ledger its
+//! touching pairs (and those that still owe last step's work), without it every pair slot in one
+//! flat pass (`chunk_forces_flat`); each batch is solved by one loop with no branch between pairs
+//! and no dependence from one pair to the next (the compiler vectorises it); the results are
+//! written back and summed per pebble in slot order. Every pair goes through the scalar kernel's
+//! own [`touching_pair`] (and, with the energy ledger, [`DeferredWork`]'s record and settle), a
+//! pair apart gets the zeros the scalar kernel leaves, and every sum runs in the same order, so
+//! the result is bitwise that of the scalar kernel (`tests` below checks it).
 
 use super::{
     clear_apart, linear_lanes, touching_pair, wall_contact, ChunkRows, Ctx, Own, PairFrame,
-    PebbleAccum,
+    PebbleAccum, PebbleView,
 };
+use crate::contact::store::row_of_each_entry;
 use crate::contact::{ContactHistory, DeferredWork, LawKind, PairParams};
 use crate::math::{Real, Vec2};
 
@@ -164,11 +166,14 @@ pub(super) fn chunk_forces_batched<const E: bool, const L: u8>(
     let n_materials = ctx.materials.materials.len() as u32;
     out.force.fill(Vec2::zeros());
     out.torque.fill(0.0);
-    // Every pebble array resliced to one length: after the first index of a partner the
-    // compiler knows it is in bounds for the others.
-    let n = ctx.p.pos.len();
-    let (pos, vel, omega) = (&ctx.p.pos[..n], &ctx.p.vel[..n], &ctx.p.omega[..n]);
-    let (radius, material, body) = (&ctx.p.radius[..n], &ctx.p.material[..n], &ctx.p.body[..n]);
+    let PebbleView {
+        pos,
+        vel,
+        omega,
+        radius,
+        material,
+        body,
+    } = ctx.p.resliced();
     SCRATCH.with_borrow_mut(|scratch| {
         let Scratch { batch, solved, .. } = &mut **scratch;
         batch.clear();
@@ -306,15 +311,18 @@ pub(super) fn chunk_forces_flat<const L: u8>(
     mut out: ChunkRows,
 ) {
     let n_pebbles = out.force.len();
-    let pair_base = pair_start[first] as usize;
     let n_slots = out.pair_slots.len();
     let n_materials = ctx.materials.materials.len() as u32;
     out.force.fill(Vec2::zeros());
     out.torque.fill(0.0);
-    // Every pebble array resliced to one length (one bounds check for all).
-    let n = ctx.p.pos.len();
-    let (pos, vel, omega) = (&ctx.p.pos[..n], &ctx.p.vel[..n], &ctx.p.omega[..n]);
-    let (radius, material, body) = (&ctx.p.radius[..n], &ctx.p.material[..n], &ctx.p.body[..n]);
+    let PebbleView {
+        pos,
+        vel,
+        omega,
+        radius,
+        material,
+        body,
+    } = ctx.p.resliced();
     let mass = ctx.mass;
     SCRATCH.with_borrow_mut(|scratch| {
         let Scratch {
@@ -322,21 +330,12 @@ pub(super) fn chunk_forces_flat<const L: u8>(
             solved,
             slot_owner,
         } = &mut **scratch;
-        // The pebble of each slot: a running count of the rows begun at or before it.
-        slot_owner.clear();
-        slot_owner.resize(n_slots + 1, 0);
-        for &row in &pair_start[first + 1..first + n_pebbles] {
-            slot_owner[row as usize - pair_base] += 1;
-        }
-        let mut owner = 0;
-        for o in slot_owner.iter_mut() {
-            owner += *o;
-            *o = owner;
-        }
+        row_of_each_entry(&pair_start[first..=first + n_pebbles], slot_owner);
         for group in (0..n_slots).step_by(BATCH) {
             let len = BATCH.min(n_slots - group);
             let b = &mut *batch;
             b.clear();
+            // The solver runs on every batch: the apart pairs get their zeros from it.
             b.any_touching = true;
             let first_i = first + slot_owner[group] as usize;
             let first_j = out.pair_slots[group].other as usize;
@@ -415,7 +414,11 @@ fn flush<const E: bool, const L: u8, const ALL: bool>(
         }
     }
     for k in 0..len {
-        let s = if ALL { group + k } else { batch.slot[k] as usize };
+        let s = if ALL {
+            group + k
+        } else {
+            batch.slot[k] as usize
+        };
         let o = batch.owner[k] as usize;
         if E && batch.settle_only[k] {
             let a = &mut out.acc[o];

@@ -8,7 +8,7 @@
 //! they have gone since the neighbour list was built.
 
 use crate::body::{DOF_ROT, DOF_X, DOF_Y};
-use crate::contact::store::PairSlot;
+use crate::contact::store::{row_of_each_entry, PairSlot};
 use crate::math::{cross, omega_cross, rotate, Real, Vec2};
 use crate::state::BodyDamping;
 
@@ -208,7 +208,7 @@ fn integrate_chunk<const SINGLE: bool, const E: bool>(
     let offsets = sh.offsets.get(pebbles_of_chunk.clone()).unwrap_or(&[]);
     // The build positions of this chunk's pebbles (none before the first build).
     let built = sh.built.get(pebbles_of_chunk).unwrap_or(&[]);
-    gather_lower_slots(&lower_start[..n_local + 1], sh.lower_slot, slots, slot_base, pf, pt);
+    gather_lower_slots(lower_start, sh.lower_slot, slots, slot_base, pf, pt);
     for k in 0..n {
         let body = first_body + k;
         let (m, inertia, fixed) = (mass[k], inertia[k], fixed[k]);
@@ -294,8 +294,7 @@ fn integrate_chunk<const SINGLE: bool, const E: bool>(
 /// Adds each pebble's lower-triangle slots (`lower_start`: the chunk's pebbles' row starts in
 /// `lower_slot`, one more than pebbles) to its own-row sums `pf` / `pt`, in row order: the force
 /// on the pebble is minus the slot's, the moment the slot's `torque_other`. One flat pass over
-/// the chunk's entries, not a loop per pebble: that loop's end depends on the data, a branch
-/// mispredicted about once per pebble.
+/// the chunk's entries, not a loop per pebble (see `row_of_each_entry`).
 #[inline(always)]
 fn gather_lower_slots(
     lower_start: &[u32],
@@ -305,30 +304,20 @@ fn gather_lower_slots(
     pf: &mut [Vec2],
     pt: &mut [Real],
 ) {
-    let n = pf.len();
-    let first = lower_start[0] as usize;
-    let entries = &lower_slot[first..lower_start[n] as usize];
-    LOWER_ROWS.with_borrow_mut(|starts| {
-        // starts[e]: how many pebbles after the first have their row begin at entry e; the
-        // running sum is then the pebble of entry e.
-        starts.clear();
-        starts.resize(entries.len() + 1, 0);
-        for &row in &lower_start[1..n] {
-            starts[row as usize - first] += 1;
-        }
-        let mut pebble = 0usize;
-        for (&s, &rows_begun) in entries.iter().zip(starts.iter()) {
-            pebble += rows_begun as usize;
+    let entries = &lower_slot[lower_start[0] as usize..lower_start[pf.len()] as usize];
+    PEBBLE_OF_ENTRY.with_borrow_mut(|pebble_of_entry| {
+        row_of_each_entry(&lower_start[..pf.len() + 1], pebble_of_entry);
+        for (&s, &q) in entries.iter().zip(pebble_of_entry.iter()) {
             let slot = &slots[s as usize - slot_base];
-            pf[pebble] -= slot.force;
-            pt[pebble] += slot.torque_other;
+            pf[q as usize] -= slot.force;
+            pt[q as usize] += slot.torque_other;
         }
     });
 }
 
 thread_local! {
     /// Scratch of [`gather_lower_slots`] (kept between calls).
-    static LOWER_ROWS: std::cell::RefCell<Vec<u32>> = const { std::cell::RefCell::new(Vec::new()) };
+    static PEBBLE_OF_ENTRY: std::cell::RefCell<Vec<u32>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
 /// The largest of non-negative values (0 for none), NaN if any is; four running maxima, so
@@ -344,7 +333,7 @@ fn largest_keeping_nan(values: impl Iterator<Item = Real>) -> Real {
 
 #[cfg(test)]
 mod tests {
-    use super::{max_keeping_nan, BodyEnergy};
+    use super::{largest_keeping_nan, max_keeping_nan, BodyEnergy};
     use crate::math::Real;
 
     /// Regression (session 4): the running maxima went through `f64::max`, which drops a NaN,
@@ -364,6 +353,16 @@ mod tests {
             max_displacement_squared: 1.0,
             ..BodyEnergy::default()
         };
+        // The chunk's maxima (four running ones): a NaN in any place of any of the four.
+        for at in 0..9 {
+            let values = (0..9).map(|k| if k == at { Real::NAN } else { k as Real });
+            assert!(largest_keeping_nan(values).is_nan(), "NaN at {at}");
+        }
+        assert_eq!(
+            largest_keeping_nan([3.0, 7.0, 1.0, 2.0, 5.0].into_iter()),
+            7.0
+        );
+        assert_eq!(largest_keeping_nan(std::iter::empty()), 0.0);
         assert!((calm + blown).max_speed.is_nan());
         assert!((blown + calm).max_speed.is_nan());
         assert_eq!((calm + blown).max_displacement_squared, 1.0);
