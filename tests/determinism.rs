@@ -110,15 +110,21 @@ fn checkpoint_restart_equals_an_uninterrupted_run() {
 
 #[test]
 fn a_corrupt_checkpoint_is_an_error_not_a_panic() {
-    let err = checkpoint::from_bytes(b"GRNCKPT2garbage")
+    let err = checkpoint::from_bytes(b"GRNCKPT3garbage")
         .unwrap_err()
         .to_string();
     assert!(err.contains("corrupt checkpoint"), "{err}");
-    // A checkpoint of the format before the ledger's `removed` term.
-    let err = checkpoint::from_bytes(b"GRNCKPT1garbage")
-        .unwrap_err()
-        .to_string();
-    assert!(err.contains("format 1") && err.contains("rerun"), "{err}");
+    // Checkpoints of the formats before the ledger's `removed` term and before the slots'
+    // owners.
+    for format in [1, 2] {
+        let err = checkpoint::from_bytes(format!("GRNCKPT{format}garbage").as_bytes())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains(&format!("format {format}")) && err.contains("rerun"),
+            "{err}"
+        );
+    }
     let err = checkpoint::from_bytes(b"hello").unwrap_err().to_string();
     assert!(err.contains("not a granular checkpoint"), "{err}");
 }

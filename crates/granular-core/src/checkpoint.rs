@@ -8,8 +8,8 @@ use std::io::Write;
 use std::path::Path;
 
 /// Format tag written before the state (2: the energy ledger's `removed` term and the bodies'
-/// `next_id`).
-const MAGIC: &[u8; 8] = b"GRNCKPT2";
+/// `next_id`; 3: each pair slot's owner pebble).
+const MAGIC: &[u8; 8] = b"GRNCKPT3";
 
 /// Writes `bytes` to `path` atomically.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
@@ -42,11 +42,16 @@ pub fn to_bytes(state: &State) -> Result<Vec<u8>> {
 
 /// Deserializes a state.
 pub fn from_bytes(bytes: &[u8]) -> Result<State> {
-    if bytes.starts_with(b"GRNCKPT1") {
-        return Err(GranularError::Io {
-            path: "<checkpoint>".into(),
-            message: "a checkpoint of format 1 (an older granular); this version reads format 2: rerun the scenario".into(),
-        });
+    for old in [b"GRNCKPT1", b"GRNCKPT2"] {
+        if bytes.starts_with(old) {
+            return Err(GranularError::Io {
+                path: "<checkpoint>".into(),
+                message: format!(
+                    "a checkpoint of format {} (an older granular); this version reads format 3: rerun the scenario",
+                    old[7] as char
+                ),
+            });
+        }
     }
     if bytes.len() < MAGIC.len() || &bytes[..MAGIC.len()] != MAGIC {
         return Err(GranularError::Io {

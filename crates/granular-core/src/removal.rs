@@ -169,6 +169,7 @@ impl State {
         }
         for slot in &mut pairs.slots {
             slot.other = new_pebble[slot.other as usize];
+            slot.owner = new_pebble[slot.owner as usize];
         }
         pairs.start = start;
         pairs.build_lower(survivors);
@@ -241,6 +242,35 @@ mod tests {
             .add_disk(&s.materials, 0, Vec2::new(0.2, 0.0), 0.005, mass)
             .unwrap();
         assert_eq!(s.particles.bodies.id[k], 4);
+    }
+
+    /// After a removal every pair slot still names the pebble whose row holds it (its owner)
+    /// and a partner after it, both renumbered (the flat force kernel reads the owner).
+    #[test]
+    fn slots_keep_their_owner_and_partner_through_a_removal() {
+        let grain = Material::linear("grain", 1000.0, 1e5, 1e5, 0.3);
+        let table = MaterialTable::new(vec![grain], vec![]).unwrap();
+        let mut s = State::new(SimParams::default(), table).unwrap();
+        // A row of 12 touching disks: each pairs with its neighbours.
+        for k in 0..12 {
+            let pos = Vec2::new(0.0095 * k as Real, 0.0);
+            s.particles
+                .add_disk(&s.materials, 0, pos, 0.005, MassModel::default())
+                .unwrap();
+        }
+        crate::pipeline::CpuPipeline::new().step(&mut s, 1).unwrap();
+        let mut remove = [false; 12];
+        remove[0] = true;
+        remove[5] = true;
+        s.remove_bodies(&remove).unwrap();
+        let pairs = &s.contacts.pairs;
+        assert!(pairs.slots.len() >= 8, "{} slots", pairs.slots.len());
+        for i in 0..pairs.start.len() - 1 {
+            for slot in &pairs.slots[pairs.row(i)] {
+                assert_eq!(slot.owner as usize, i);
+                assert!(slot.other as usize > i && (slot.other as usize) < 10);
+            }
+        }
     }
 
     #[test]

@@ -165,14 +165,17 @@ pub fn rebuild(store: &mut ContactStore, pebbles: &PebbleSet, walls: &WallSet) {
     let mut start = Vec::with_capacity(n + 1);
     start.push(0u32);
     let mut slots: Vec<PairSlot> = Vec::with_capacity(chunks.iter().map(|c| c.1.len()).sum());
-    for (counts, others) in &chunks {
-        for &k in counts {
-            start.push(start.last().unwrap() + k);
+    for (c, (counts, others)) in chunks.iter().enumerate() {
+        let mut partners = others.iter();
+        for (k, &count) in counts.iter().enumerate() {
+            start.push(start.last().unwrap() + count);
+            let owner = (c * ROW_CHUNK + k) as u32;
+            slots.extend(partners.by_ref().take(count as usize).map(|&j| PairSlot {
+                other: j,
+                owner,
+                ..Default::default()
+            }));
         }
-        slots.extend(others.iter().map(|&j| PairSlot {
-            other: j,
-            ..Default::default()
-        }));
     }
     let old = std::mem::take(&mut store.pairs);
     // The pending work (energy tracking) moves with the history.

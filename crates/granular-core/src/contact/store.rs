@@ -13,6 +13,9 @@ use serde::{Deserialize, Serialize};
 pub struct PairSlot {
     /// The partner pebble j (> i).
     pub other: u32,
+    /// The pebble i whose row holds the slot (in what was padding: a pass over a chunk's slots
+    /// finds it without a search).
+    pub owner: u32,
     /// Contact history.
     pub history: ContactHistory,
     /// Force on pebble i this step [N] (pebble j gets the opposite).
@@ -39,6 +42,8 @@ pub struct WallSlot {
     /// This step's work, settled at the next step (energy tracking).
     pub deferred: DeferredWork,
 }
+
+const _: () = assert!(std::mem::size_of::<PairSlot>() == 48);
 
 /// Disk-disk neighbour list.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
@@ -126,30 +131,6 @@ impl WallContactList {
     }
 }
 
-/// The row of each entry of compressed rows `row_starts` (one start per row and the end; the
-/// rows relative to the first, the entries to `row_starts[0]`), into `rows`: a running count of
-/// the rows begun at or before each entry. One flat pass with no data-dependent branch (a loop
-/// per row ends at a data-dependent count, a branch mispredicted about once per row), for the
-/// kernels' passes over every slot of a chunk.
-pub(crate) fn row_of_each_entry(row_starts: &[u32], rows: &mut Vec<u32>) {
-    let (first, end) = (
-        row_starts[0] as usize,
-        row_starts[row_starts.len() - 1] as usize,
-    );
-    rows.clear();
-    // One more than entries: the rows that begin at the end (empty rows last) land there.
-    rows.resize(end - first + 1, 0);
-    for &start in &row_starts[1..row_starts.len() - 1] {
-        rows[start as usize - first] += 1;
-    }
-    let mut row = 0;
-    for r in rows.iter_mut() {
-        row += *r;
-        *r = row;
-    }
-    rows.truncate(end - first);
-}
-
 /// Calls `found(a, b)` for every slot `b` of the `new` rows whose key is in the same row of the
 /// `old` rows, at slot `a` (both sorted by key within each row).
 pub(crate) fn match_rows(
@@ -174,29 +155,5 @@ pub(crate) fn match_rows(
                 found(a, s);
             }
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::row_of_each_entry;
-
-    /// Rows of 2, 0, 3, 0 and 1 entries starting at entry 5: each entry's row, empty rows
-    /// (also at the start and the end) skipped, as a loop per row finds them.
-    #[test]
-    fn each_entry_gets_its_row() {
-        let starts = [5, 7, 7, 10, 10, 11, 11];
-        let mut rows = vec![9; 3];
-        row_of_each_entry(&starts, &mut rows);
-        assert_eq!(rows, vec![0, 0, 2, 2, 2, 4]);
-        let mut by_loop = Vec::new();
-        for r in 0..starts.len() - 1 {
-            by_loop.extend((starts[r]..starts[r + 1]).map(|_| r as u32));
-        }
-        assert_eq!(rows, by_loop);
-        row_of_each_entry(&[0, 0, 0], &mut rows);
-        assert!(rows.is_empty());
-        row_of_each_entry(&[3, 3, 4], &mut rows);
-        assert_eq!(rows, vec![1]);
     }
 }

@@ -147,9 +147,7 @@ impl<'a> ForceStage<'a> {
                     (true, true) => {
                         pair_batch::chunk_forces_batched::<true, { $l }>(ctx, ps, ws, first, rows)
                     }
-                    (true, false) => {
-                        pair_batch::chunk_forces_flat::<{ $l }>(ctx, ps, ws, first, rows)
-                    }
+                    (true, false) => pair_batch::chunk_forces_flat::<{ $l }>(ctx, ws, first, rows),
                     (false, true) => chunk_forces::<true, { $l }>(ctx, ps, ws, first, rows),
                     (false, false) => chunk_forces::<false, { $l }>(ctx, ps, ws, first, rows),
                 }

@@ -12,7 +12,6 @@ use super::{
     clear_apart, linear_lanes, touching_pair, wall_contact, ChunkRows, Ctx, Own, PairFrame,
     PebbleAccum, PebbleView,
 };
-use crate::contact::store::row_of_each_entry;
 use crate::contact::{ContactHistory, DeferredWork, LawKind, PairParams};
 use crate::math::{Real, Vec2};
 
@@ -83,14 +82,11 @@ pub(super) struct Solved {
 struct Scratch {
     batch: Batch,
     solved: Solved,
-    /// The flat kernel's pebble (within the chunk) of each slot of the chunk.
-    slot_owner: Vec<u32>,
 }
 
 thread_local! {
     static SCRATCH: std::cell::RefCell<Box<Scratch>> = std::cell::RefCell::new(Box::new(Scratch {
         batch: Batch::new(),
-        slot_owner: Vec::new(),
         solved: Solved {
             fx: [0.0; BATCH],
             fy: [0.0; BATCH],
@@ -175,7 +171,7 @@ pub(super) fn chunk_forces_batched<const E: bool, const L: u8>(
         body,
     } = ctx.p.resliced();
     SCRATCH.with_borrow_mut(|scratch| {
-        let Scratch { batch, solved, .. } = &mut **scratch;
+        let Scratch { batch, solved } = &mut **scratch;
         batch.clear();
         for k in 0..out.force.len() {
             let i = first + k;
@@ -209,7 +205,7 @@ pub(super) fn chunk_forces_batched<const E: bool, const L: u8>(
                         );
                         w.active = false;
                         b.slot[m] = s as u32;
-                        b.owner[m] = k as u32;
+                        b.owner[m] = (i - first) as u32;
                         b.settle_only[m] = true;
                         b.apart_friction[m] = friction;
                         b.apart_damping[m] = damping;
@@ -225,7 +221,7 @@ pub(super) fn chunk_forces_batched<const E: bool, const L: u8>(
                 }
                 let pair = own.material * n_materials + material[j];
                 b.slot[m] = s as u32;
-                b.owner[m] = k as u32;
+                b.owner[m] = (i - first) as u32;
                 b.pair[m] = pair;
                 if b.any_touching {
                     b.uniform &= pair == b.first_pair;
@@ -305,12 +301,10 @@ fn wall_rows<const E: bool, const L: u8>(
 #[inline(always)]
 pub(super) fn chunk_forces_flat<const L: u8>(
     ctx: &Ctx,
-    pair_start: &[u32],
     wall_start: &[u32],
     first: usize,
     mut out: ChunkRows,
 ) {
-    let n_pebbles = out.force.len();
     let n_slots = out.pair_slots.len();
     let n_materials = ctx.materials.materials.len() as u32;
     out.force.fill(Vec2::zeros());
@@ -325,32 +319,23 @@ pub(super) fn chunk_forces_flat<const L: u8>(
     } = ctx.p.resliced();
     let mass = ctx.mass;
     SCRATCH.with_borrow_mut(|scratch| {
-        let Scratch {
-            batch,
-            solved,
-            slot_owner,
-        } = &mut **scratch;
-        row_of_each_entry(&pair_start[first..=first + n_pebbles], slot_owner);
+        let Scratch { batch, solved } = &mut **scratch;
         for group in (0..n_slots).step_by(BATCH) {
             let len = BATCH.min(n_slots - group);
             let b = &mut *batch;
             b.clear();
             // The solver runs on every batch: the apart pairs get their zeros from it.
             b.any_touching = true;
-            let first_i = first + slot_owner[group] as usize;
-            let first_j = out.pair_slots[group].other as usize;
-            b.first_pair = material[first_i] * n_materials + material[first_j];
+            let (first_i, first_j) = (out.pair_slots[group].owner, out.pair_slots[group].other);
+            b.first_pair = material[first_i as usize] * n_materials + material[first_j as usize];
             for m in 0..len {
-                let s = group + m;
-                let k = slot_owner[s] as usize;
-                let i = first + k;
-                let slot = &out.pair_slots[s];
-                let j = slot.other as usize;
+                let slot = &out.pair_slots[group + m];
+                let (i, j) = (slot.owner as usize, slot.other as usize);
                 let (ri, rj) = (radius[i], radius[j]);
                 let d = pos[i] - pos[j];
                 let pair = material[i] * n_materials + material[j];
                 b.uniform &= pair == b.first_pair;
-                b.owner[m] = k as u32;
+                b.owner[m] = (i - first) as u32;
                 b.pair[m] = pair;
                 b.dx[m] = d.x;
                 b.dy[m] = d.y;

@@ -8,7 +8,7 @@
 //! they have gone since the neighbour list was built.
 
 use crate::body::{DOF_ROT, DOF_X, DOF_Y};
-use crate::contact::store::{row_of_each_entry, PairSlot};
+use crate::contact::store::PairSlot;
 use crate::math::{cross, omega_cross, rotate, Real, Vec2};
 use crate::state::BodyDamping;
 
@@ -208,7 +208,15 @@ fn integrate_chunk<const SINGLE: bool, const E: bool>(
     let offsets = sh.offsets.get(pebbles_of_chunk.clone()).unwrap_or(&[]);
     // The build positions of this chunk's pebbles (none before the first build).
     let built = sh.built.get(pebbles_of_chunk).unwrap_or(&[]);
-    gather_lower_slots(lower_start, sh.lower_slot, slots, slot_base, pf, pt);
+    gather_lower_slots(
+        lower_start,
+        sh.lower_slot,
+        slots,
+        slot_base,
+        first_pebble,
+        pf,
+        pt,
+    );
     for k in 0..n {
         let body = first_body + k;
         let (m, inertia, fixed) = (mass[k], inertia[k], fixed[k]);
@@ -292,32 +300,28 @@ fn integrate_chunk<const SINGLE: bool, const E: bool>(
 }
 
 /// Adds each pebble's lower-triangle slots (`lower_start`: the chunk's pebbles' row starts in
-/// `lower_slot`, one more than pebbles) to its own-row sums `pf` / `pt`, in row order: the force
-/// on the pebble is minus the slot's, the moment the slot's `torque_other`. One flat pass over
-/// the chunk's entries, not a loop per pebble (see `row_of_each_entry`).
+/// `lower_slot`, one more than pebbles; `first_pebble`: the chunk's first) to its own-row sums
+/// `pf` / `pt`, in row order: the force on the pebble is minus the slot's, the moment the
+/// slot's `torque_other`. One flat pass over the chunk's entries, the pebble of each being its
+/// slot's partner, not a loop per pebble (its end would depend on the data: a branch
+/// mispredicted about once per pebble).
 #[inline(always)]
 fn gather_lower_slots(
     lower_start: &[u32],
     lower_slot: &[u32],
     slots: &[PairSlot],
     slot_base: usize,
+    first_pebble: usize,
     pf: &mut [Vec2],
     pt: &mut [Real],
 ) {
     let entries = &lower_slot[lower_start[0] as usize..lower_start[pf.len()] as usize];
-    PEBBLE_OF_ENTRY.with_borrow_mut(|pebble_of_entry| {
-        row_of_each_entry(&lower_start[..pf.len() + 1], pebble_of_entry);
-        for (&s, &q) in entries.iter().zip(pebble_of_entry.iter()) {
-            let slot = &slots[s as usize - slot_base];
-            pf[q as usize] -= slot.force;
-            pt[q as usize] += slot.torque_other;
-        }
-    });
-}
-
-thread_local! {
-    /// Scratch of [`gather_lower_slots`] (kept between calls).
-    static PEBBLE_OF_ENTRY: std::cell::RefCell<Vec<u32>> = const { std::cell::RefCell::new(Vec::new()) };
+    for &s in entries {
+        let slot = &slots[s as usize - slot_base];
+        let q = slot.other as usize - first_pebble;
+        pf[q] -= slot.force;
+        pt[q] += slot.torque_other;
+    }
 }
 
 /// The largest of non-negative values (0 for none), NaN if any is; four running maxima, so

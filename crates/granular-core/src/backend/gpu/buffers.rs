@@ -504,6 +504,7 @@ pub(super) fn unpack(
             let r = &pair[slot * SR..(slot + 1) * SR];
             store.pairs.slots.push(PairSlot {
                 other: other[slot],
+                owner: i as u32,
                 history: ContactHistory {
                     shear_force: r[0],
                     rolling_moment: r[1],
