@@ -148,17 +148,16 @@ impl Batch {
     }
 }
 
-/// One chunk of pebbles (as [`super::chunk_forces`]): their pair rows in batches, then their
-/// wall rows; the energy terms with `E` (the energy ledger).
+/// One chunk of pebbles (as [`super::chunk_forces`]): their touching pairs (and those that
+/// still owe last step's work) in batches, then their wall rows; the energy terms with `E` (the
+/// energy ledger).
 #[inline(always)]
 pub(super) fn chunk_forces_batched<const E: bool, const L: u8>(
     ctx: &Ctx,
-    pair_start: &[u32],
     wall_start: &[u32],
     first: usize,
     mut out: ChunkRows,
 ) {
-    let pair_base = pair_start[first] as usize;
     let n_materials = ctx.materials.materials.len() as u32;
     out.force.fill(Vec2::zeros());
     out.torque.fill(0.0);
@@ -173,88 +172,87 @@ pub(super) fn chunk_forces_batched<const E: bool, const L: u8>(
     SCRATCH.with_borrow_mut(|scratch| {
         let Scratch { batch, solved } = &mut **scratch;
         batch.clear();
-        for k in 0..out.force.len() {
-            let i = first + k;
+        // One pass over the chunk's slots (a loop per row would end at a data-dependent
+        // count: a branch mispredicted about once per pebble).
+        for s in 0..out.pair_slots.len() {
+            let slot = &mut out.pair_slots[s];
+            let i = slot.owner as usize;
             let own = Own::of(ctx, i);
-            let rows = pair_start[i] as usize - pair_base..pair_start[i + 1] as usize - pair_base;
-            for s in rows {
-                let slot = &mut out.pair_slots[s];
-                let j = slot.other as usize;
-                let rj = radius[j];
-                let d = own.pos - pos[j];
-                let dist2 = d.norm_squared();
-                let rsum = own.radius + rj;
-                let touching = dist2 < rsum * rsum;
-                let pending = E && out.deferred[s].active;
-                let b = &mut *batch;
-                let m = b.len;
-                if !touching {
-                    if pending {
-                        // Apart now: settle last step's work (as the scalar kernel does, with
-                        // this half step's velocities and the history before it is cleared).
-                        let frame = PairFrame::new(
-                            d, dist2, rsum, own.radius, rj, own.vel, own.omega, vel[j], omega[j],
-                        );
-                        let w = &mut out.deferred[s];
-                        let (friction, damping) = w.settle(
-                            &slot.history,
-                            frame.v_rel.dot(&frame.n),
-                            frame.v_rel.dot(&frame.t),
-                            own.omega - omega[j],
-                            ctx.dt_previous,
-                        );
-                        w.active = false;
-                        b.slot[m] = s as u32;
-                        b.owner[m] = (i - first) as u32;
-                        b.settle_only[m] = true;
-                        b.apart_friction[m] = friction;
-                        b.apart_damping[m] = damping;
-                        b.len = m + 1;
-                        clear_apart(slot);
-                        if b.len == BATCH {
-                            flush::<E, L, false>(ctx, batch, solved, 0, &mut out);
-                        }
-                        continue;
-                    }
+            let j = slot.other as usize;
+            let rj = radius[j];
+            let d = own.pos - pos[j];
+            let dist2 = d.norm_squared();
+            let rsum = own.radius + rj;
+            let touching = dist2 < rsum * rsum;
+            let pending = E && out.deferred[s].active;
+            let b = &mut *batch;
+            let m = b.len;
+            if !touching {
+                if pending {
+                    // Apart now: settle last step's work (as the scalar kernel does, with
+                    // this half step's velocities and the history before it is cleared).
+                    let frame = PairFrame::new(
+                        d, dist2, rsum, own.radius, rj, own.vel, own.omega, vel[j], omega[j],
+                    );
+                    let w = &mut out.deferred[s];
+                    let (friction, damping) = w.settle(
+                        &slot.history,
+                        frame.v_rel.dot(&frame.n),
+                        frame.v_rel.dot(&frame.t),
+                        own.omega - omega[j],
+                        ctx.dt_previous,
+                    );
+                    w.active = false;
+                    b.slot[m] = s as u32;
+                    b.owner[m] = (i - first) as u32;
+                    b.settle_only[m] = true;
+                    b.apart_friction[m] = friction;
+                    b.apart_damping[m] = damping;
+                    b.len = m + 1;
                     clear_apart(slot);
+                    if b.len == BATCH {
+                        flush::<E, L, false>(ctx, batch, solved, 0, &mut out);
+                    }
                     continue;
                 }
-                let pair = own.material * n_materials + material[j];
-                b.slot[m] = s as u32;
-                b.owner[m] = (i - first) as u32;
-                b.pair[m] = pair;
-                if b.any_touching {
-                    b.uniform &= pair == b.first_pair;
-                } else {
-                    b.any_touching = true;
-                    b.first_pair = pair;
-                }
-                if E {
-                    let w = &out.deferred[s];
-                    b.pending[m] = pending;
-                    b.settle_only[m] = false;
-                    b.deferred_normal[m] = w.normal_damping_force;
-                    b.deferred_shear[m] = w.shear_damping_force;
-                }
-                b.dx[m] = d.x;
-                b.dy[m] = d.y;
-                b.ri[m] = own.radius;
-                b.rj[m] = rj;
-                b.vix[m] = own.vel.x;
-                b.viy[m] = own.vel.y;
-                b.wi[m] = own.omega;
-                let vj = vel[j];
-                b.vjx[m] = vj.x;
-                b.vjy[m] = vj.y;
-                b.wj[m] = omega[j];
-                b.mi[m] = own.mass;
-                b.mj[m] = ctx.mass[body[j] as usize];
-                b.shear[m] = slot.history.shear_force;
-                b.rolling[m] = slot.history.rolling_moment;
-                b.len = m + 1;
-                if b.len == BATCH {
-                    flush::<E, L, false>(ctx, batch, solved, 0, &mut out);
-                }
+                clear_apart(slot);
+                continue;
+            }
+            let pair = own.material * n_materials + material[j];
+            b.slot[m] = s as u32;
+            b.owner[m] = (i - first) as u32;
+            b.pair[m] = pair;
+            if b.any_touching {
+                b.uniform &= pair == b.first_pair;
+            } else {
+                b.any_touching = true;
+                b.first_pair = pair;
+            }
+            if E {
+                let w = &out.deferred[s];
+                b.pending[m] = pending;
+                b.settle_only[m] = false;
+                b.deferred_normal[m] = w.normal_damping_force;
+                b.deferred_shear[m] = w.shear_damping_force;
+            }
+            b.dx[m] = d.x;
+            b.dy[m] = d.y;
+            b.ri[m] = own.radius;
+            b.rj[m] = rj;
+            b.vix[m] = own.vel.x;
+            b.viy[m] = own.vel.y;
+            b.wi[m] = own.omega;
+            let vj = vel[j];
+            b.vjx[m] = vj.x;
+            b.vjy[m] = vj.y;
+            b.wj[m] = omega[j];
+            b.mi[m] = own.mass;
+            b.mj[m] = ctx.mass[body[j] as usize];
+            b.shear[m] = slot.history.shear_force;
+            b.rolling[m] = slot.history.rolling_moment;
+            b.len = m + 1;
+            if b.len == BATCH {
+                flush::<E, L, false>(ctx, batch, solved, 0, &mut out);
             }
         }
         flush::<E, L, false>(ctx, batch, solved, 0, &mut out);
