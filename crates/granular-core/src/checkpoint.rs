@@ -8,7 +8,7 @@ use std::io::Write;
 use std::path::Path;
 
 /// Format tag written before the state (2: the energy ledger's `removed` term and the bodies'
-/// `next_id`; 3: each pair slot's owner pebble).
+/// `next_id`; 3: each pair and wall slot's owner pebble).
 const MAGIC: &[u8; 8] = b"GRNCKPT3";
 
 /// Writes `bytes` to `path` atomically.

@@ -183,6 +183,9 @@ impl State {
             start.push(start.last().unwrap() + walls.row(i).len() as u32);
         }
         retain_flagged(&mut walls.slots, &keep_wall_slot);
+        for slot in &mut walls.slots {
+            slot.owner = new_pebble[slot.owner as usize];
+        }
         walls.start = start;
         if c.pos_at_build.len() == np {
             retain_flagged(&mut c.pos_at_build, &keep_pebble);
@@ -244,8 +247,8 @@ mod tests {
         assert_eq!(s.particles.bodies.id[k], 4);
     }
 
-    /// After a removal every pair slot still names the pebble whose row holds it (its owner)
-    /// and a partner after it, both renumbered (the flat force kernel reads the owner).
+    /// After a removal every pair and wall slot still names the pebble whose row holds it (its
+    /// owner), and every pair slot a partner after it, renumbered (the kernels read the owner).
     #[test]
     fn slots_keep_their_owner_and_partner_through_a_removal() {
         let grain = Material::linear("grain", 1000.0, 1e5, 1e5, 0.3);
@@ -258,6 +261,15 @@ mod tests {
                 .add_disk(&s.materials, 0, pos, 0.005, MassModel::default())
                 .unwrap();
         }
+        // A floor touching them from below: every disk has a wall slot.
+        let floor = s
+            .walls
+            .add_body("floor", Vec2::zeros(), WallMotion::fixed())
+            .unwrap();
+        let (left, right) = (Vec2::new(0.2, -0.0049), Vec2::new(-0.1, -0.0049));
+        s.walls
+            .add_segment(floor, "top", 0, left, right, false)
+            .unwrap();
         crate::pipeline::CpuPipeline::new().step(&mut s, 1).unwrap();
         let mut remove = [false; 12];
         remove[0] = true;
@@ -269,6 +281,13 @@ mod tests {
             for slot in &pairs.slots[pairs.row(i)] {
                 assert_eq!(slot.owner as usize, i);
                 assert!(slot.other as usize > i && (slot.other as usize) < 10);
+            }
+        }
+        let walls = &s.contacts.walls;
+        assert_eq!(walls.slots.len(), 10, "one floor slot per disk left");
+        for i in 0..walls.start.len() - 1 {
+            for slot in &walls.slots[walls.row(i)] {
+                assert_eq!(slot.owner as usize, i);
             }
         }
     }

@@ -226,9 +226,10 @@ pub fn rebuild(store: &mut ContactStore, pebbles: &PebbleSet, walls: &WallSet) {
     let mut wstart = Vec::with_capacity(n + 1);
     wstart.push(0u32);
     let mut wslots = Vec::new();
-    for row in &rows {
+    for (i, row) in rows.iter().enumerate() {
         wslots.extend(row.iter().map(|&e| WallSlot {
             element: e,
+            owner: i as u32,
             ..Default::default()
         }));
         wstart.push(wslots.len() as u32);

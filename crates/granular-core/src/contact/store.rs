@@ -29,6 +29,8 @@ pub struct PairSlot {
 pub struct WallSlot {
     /// The wall element.
     pub element: u32,
+    /// The pebble whose row holds the slot (in what was padding).
+    pub owner: u32,
     /// Contact history.
     pub history: ContactHistory,
     /// Force of the wall on the pebble this step [N].
@@ -44,6 +46,7 @@ pub struct WallSlot {
 }
 
 const _: () = assert!(std::mem::size_of::<PairSlot>() == 48);
+const _: () = assert!(std::mem::size_of::<WallSlot>() == 104);
 
 /// Disk-disk neighbour list.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]

@@ -145,9 +145,9 @@ impl<'a> ForceStage<'a> {
             ($l:expr) => {
                 match (self.batched, self.track_energy) {
                     (true, true) => {
-                        pair_batch::chunk_forces_batched::<true, { $l }>(ctx, ws, first, rows)
+                        pair_batch::chunk_forces_batched::<true, { $l }>(ctx, first, rows)
                     }
-                    (true, false) => pair_batch::chunk_forces_flat::<{ $l }>(ctx, ws, first, rows),
+                    (true, false) => pair_batch::chunk_forces_flat::<{ $l }>(ctx, first, rows),
                     (false, true) => chunk_forces::<true, { $l }>(ctx, ps, ws, first, rows),
                     (false, false) => chunk_forces::<false, { $l }>(ctx, ps, ws, first, rows),
                 }

@@ -154,7 +154,6 @@ impl Batch {
 #[inline(always)]
 pub(super) fn chunk_forces_batched<const E: bool, const L: u8>(
     ctx: &Ctx,
-    wall_start: &[u32],
     first: usize,
     mut out: ChunkRows,
 ) {
@@ -257,32 +256,22 @@ pub(super) fn chunk_forces_batched<const E: bool, const L: u8>(
         }
         flush::<E, L, false>(ctx, batch, solved, 0, &mut out);
     });
-    wall_rows::<E, L>(ctx, wall_start, first, &mut out);
+    wall_rows::<E, L>(ctx, first, &mut out);
 }
 
 /// The chunk's wall rows, after its pair rows: each pebble's wall slots, in slot order, added to
-/// its own-row sums.
+/// its own-row sums. One pass over the chunk's wall slots (each slot's owner from the slot), not
+/// a look at every pebble's row: most rows are empty.
 #[inline(always)]
-fn wall_rows<const E: bool, const L: u8>(
-    ctx: &Ctx,
-    wall_start: &[u32],
-    first: usize,
-    out: &mut ChunkRows,
-) {
-    let wall_base = wall_start[first] as usize;
+fn wall_rows<const E: bool, const L: u8>(ctx: &Ctx, first: usize, out: &mut ChunkRows) {
     let mut unused = PebbleAccum::default();
-    for k in 0..out.force.len() {
-        let i = first + k;
-        let walls = wall_start[i] as usize - wall_base..wall_start[i + 1] as usize - wall_base;
-        if walls.is_empty() {
-            continue;
-        }
+    for slot in out.wall_slots.iter_mut() {
+        let i = slot.owner as usize;
+        let k = i - first;
         let own = Own::of(ctx, i);
         let (mut f, mut t) = (out.force[k], out.torque[k]);
         let a = if E { &mut out.acc[k] } else { &mut unused };
-        for slot in &mut out.wall_slots[walls] {
-            wall_contact::<E, L>(ctx, &own, slot, &mut f, &mut t, a);
-        }
+        wall_contact::<E, L>(ctx, &own, slot, &mut f, &mut t, a);
         out.force[k] = f;
         out.torque[k] = t;
     }
@@ -297,12 +286,7 @@ fn wall_rows<const E: bool, const L: u8>(
 /// touches goes either way, two branches mispredicted about once per pebble; this pass has
 /// neither (the solver does the work of the apart slots too, about a fifth more).
 #[inline(always)]
-pub(super) fn chunk_forces_flat<const L: u8>(
-    ctx: &Ctx,
-    wall_start: &[u32],
-    first: usize,
-    mut out: ChunkRows,
-) {
+pub(super) fn chunk_forces_flat<const L: u8>(ctx: &Ctx, first: usize, mut out: ChunkRows) {
     let n_slots = out.pair_slots.len();
     let n_materials = ctx.materials.materials.len() as u32;
     out.force.fill(Vec2::zeros());
@@ -355,7 +339,7 @@ pub(super) fn chunk_forces_flat<const L: u8>(
             flush::<false, L, true>(ctx, batch, solved, group, &mut out);
         }
     });
-    wall_rows::<false, L>(ctx, wall_start, first, &mut out);
+    wall_rows::<false, L>(ctx, first, &mut out);
 }
 
 /// Solves the batch, writes its slots and adds its forces (and energy terms) to their pebbles

@@ -532,6 +532,7 @@ pub(super) fn unpack(
             let r = &wall[slot * WR..(slot + 1) * WR];
             store.walls.slots.push(WallSlot {
                 element: elems[slot],
+                owner: i as u32,
                 history: ContactHistory {
                     shear_force: r[0],
                     rolling_moment: r[1],
