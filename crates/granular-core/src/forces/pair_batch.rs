@@ -15,8 +15,10 @@ use super::{
 use crate::contact::{ContactHistory, DeferredWork, LawKind, PairParams};
 use crate::math::{Real, Vec2};
 
-/// Pairs per batch (a multiple of the lane count).
-pub(super) const BATCH: usize = 64;
+/// Pairs per batch (a multiple of the lane count, 8). 16 measured best on the settled bed with
+/// 4-wide lanes (~9 % faster than 64 at 1 and 2 threads; 8, 24, 32 in between; the ledger's
+/// 8-wide lanes indifferent): a batch's ~30 arrays then stay in L1 beside the rows they gather.
+pub(super) const BATCH: usize = 16;
 
 /// The inputs of up to [`BATCH`] touching pairs, one array per quantity.
 pub(super) struct Batch {
