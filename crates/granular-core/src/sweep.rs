@@ -83,6 +83,46 @@ fn split_at_ends<'a, T>(mut slice: &'a mut [T], ends: &[usize]) -> Vec<&'a mut [
     out
 }
 
+/// The first chunk of each of `n_strips` strips (and the chunk count at the end), cut so that
+/// the strips' work is as even as whole chunks allow: a chunk's work counted as its pebbles
+/// (body stage) plus its pair slots (force stage; per item the two cost about the same on the
+/// settled bed) plus its wall slots. Every strip gets at least one chunk (`n_strips` <= chunks).
+/// Only the work's split depends on this, no float: the results are the same for any cut.
+fn balanced_strips(
+    pebble_of_chunk: &[usize],
+    pair_start: &[u32],
+    wall_start: &[u32],
+    n_strips: usize,
+) -> Vec<usize> {
+    let n_chunks = pebble_of_chunk.len() - 1;
+    let work_before = |c: usize| {
+        let p = pebble_of_chunk[c];
+        p + pair_start[p] as usize + wall_start[p] as usize
+    };
+    let total = work_before(n_chunks);
+    let mut starts = Vec::with_capacity(n_strips + 1);
+    starts.push(0);
+    let mut c = 0;
+    for s in 1..n_strips {
+        let target = total * s / n_strips;
+        // The boundary nearest the target that leaves a chunk for each strip on either side.
+        let (lowest, highest) = (c + 1, n_chunks - (n_strips - s));
+        c = lowest.max(c);
+        while c < highest && work_before(c + 1) <= target {
+            c += 1;
+        }
+        if c < highest
+            && work_before(c) <= target
+            && target - work_before(c) > work_before(c + 1) - target
+        {
+            c += 1;
+        }
+        starts.push(c);
+    }
+    starts.push(n_chunks);
+    starts
+}
+
 /// What one step's sweep found: the bodies' energy terms and maxima, the contacts' energy terms
 /// (zero without energy tracking) and the wall-clock seconds of the second pass.
 pub(crate) struct SweepResult {
@@ -122,10 +162,11 @@ pub(crate) fn forces_and_bodies(
         .collect();
     let threads = rayon::current_num_threads();
     let n_strips = threads.clamp(1, n_chunks.max(1));
-    let strip_chunk = |s: usize| s * n_chunks / n_strips;
 
     let pairs = &mut store.pairs;
     let (pair_start, wall_start) = (&pairs.start, &store.walls.start);
+    let strip_starts = balanced_strips(&pebble_of_chunk, pair_start, wall_start, n_strips);
+    let strip_chunk = |s: usize| strip_starts[s];
     let (lower_start, lower_slot) = (&pairs.lower_start, &pairs.lower_slot);
     let forces = ForceStage::new(
         PebbleView {
@@ -523,7 +564,54 @@ fn run_strip(
 
 #[cfg(test)]
 mod tests {
-    use super::run_strips_on_own_threads;
+    use super::{balanced_strips, run_strips_on_own_threads};
+
+    /// The strips cover the chunks in order, each at least one, and none has more work than an
+    /// even share plus one chunk's; an even load gets the even cut.
+    #[test]
+    fn strips_are_balanced_by_work() {
+        // 12 chunks of 10 pebbles: the first 6 with 50 pair slots each (work 60), the rest with
+        // none (work 10), but one wall slot per pebble in the last (work 20).
+        let pebble_of_chunk: Vec<usize> = (0..=12).map(|c| 10 * c).collect();
+        let mut pair_start = vec![0u32];
+        let mut wall_start = vec![0u32];
+        for q in 0..120 {
+            pair_start.push(pair_start[q] + if q < 60 { 5 } else { 0 });
+            wall_start.push(wall_start[q] + u32::from(q >= 110));
+        }
+        let work = |c: usize| {
+            let (a, b) = (pebble_of_chunk[c], pebble_of_chunk[c + 1]);
+            (b - a)
+                + (pair_start[b] - pair_start[a]) as usize
+                + (wall_start[b] - wall_start[a]) as usize
+        };
+        let total: usize = (0..12).map(work).sum();
+        let largest = (0..12).map(work).max().unwrap();
+        for n_strips in 1..=12 {
+            let starts = balanced_strips(&pebble_of_chunk, &pair_start, &wall_start, n_strips);
+            assert_eq!(starts.len(), n_strips + 1);
+            assert_eq!((starts[0], starts[n_strips]), (0, 12));
+            for s in 0..n_strips {
+                assert!(starts[s] < starts[s + 1], "{n_strips} strips: {starts:?}");
+                let strip: usize = (starts[s]..starts[s + 1]).map(work).sum();
+                assert!(
+                    strip <= total / n_strips + largest,
+                    "{n_strips} strips: {starts:?}"
+                );
+            }
+        }
+        // Two strips: cut where the work halves (215 of 430: after 4 chunks, 240), not at 6.
+        assert_eq!(
+            balanced_strips(&pebble_of_chunk, &pair_start, &wall_start, 2)[1],
+            4
+        );
+        let even: Vec<u32> = (0..=120).map(|q| 3 * q).collect();
+        let none = vec![0u32; 121];
+        assert_eq!(
+            balanced_strips(&pebble_of_chunk, &even, &none, 3),
+            vec![0, 4, 8, 12]
+        );
+    }
 
     /// Strip s runs on thread s of the pool, every step the same (the point of the function: a
     /// strip's data stays in one core's cache), and the results come back in strip order.

@@ -154,7 +154,8 @@ fn solve_group<const E: bool, const ALL: bool, const W: usize>(
     let fx = lanes::<W>(|l| normal_force[l] * nx[l] + shear_force[l] * tx[l]);
     let fy = lanes::<W>(|l| normal_force[l] * ny[l] + shear_force[l] * ty[l]);
     let torque_own = lanes::<W>(|l| (arm_ix[l] * fy[l] - arm_iy[l] * fx[l]) + rolling_moment[l]);
-    let torque_other = lanes::<W>(|l| (arm_jx[l] * -fy[l] - arm_jy[l] * -fx[l]) - rolling_moment[l]);
+    let torque_other =
+        lanes::<W>(|l| (arm_jx[l] * -fy[l] - arm_jy[l] * -fx[l]) - rolling_moment[l]);
     let (fx, fy, torque_own, torque_other, shear_new, rolling_history) = if ALL {
         let touching: [bool; W] = std::array::from_fn(|l| dist2[l] < rsum[l] * rsum[l]);
         let keep = |x: Lanes<W>| lanes::<W>(|l| if touching[l] { x[l] } else { 0.0 });
@@ -204,7 +205,8 @@ fn solve_group<const E: bool, const ALL: bool, const W: usize>(
     let damping_normal = lanes::<W>(|l| normal_force[l] - elastic[l]);
     let damping_shear = lanes::<W>(|l| shear_force[l] - shear_new[l]);
     let half = 0.5 * dt;
-    let record_damping = lanes::<W>(|l| -(damping_normal[l] * vn[l] + damping_shear[l] * vt[l]) * half);
+    let record_damping =
+        lanes::<W>(|l| -(damping_normal[l] * vn[l] + damping_shear[l] * vt[l]) * half);
     let mut record_friction = lanes::<W>(|l| -shear_new[l] * vt[l] * half);
     if pp.ks > 0.0 {
         record_friction = lanes::<W>(|l| {

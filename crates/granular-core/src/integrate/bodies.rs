@@ -276,7 +276,7 @@ fn integrate_chunk<const SINGLE: bool, const E: bool>(
         // Move the pebbles with the body.
         for local in pebbles {
             let offset = offsets.get(local).copied().unwrap_or_else(Vec2::zeros);
-            if offset.x == 0.0 && offset.y == 0.0 {
+            if offsets.is_empty() || (offset.x == 0.0 && offset.y == 0.0) {
                 pp[local] = pos[k];
                 pv[local] = v_new;
             } else {
@@ -290,11 +290,12 @@ fn integrate_chunk<const SINGLE: bool, const E: bool>(
     // The maxima after the loop, not in it: a running maximum there is a chain from body to
     // body that the compiler keeps in memory (the loop has too many live values).
     // sqrt is monotonic: the largest speed is the root of the largest square.
-    e.max_speed = largest_keeping_nan(vel.iter().map(|v| v.norm_squared())).sqrt();
+    e.max_speed = largest_keeping_nan(n, |k| vel[k].norm_squared()).sqrt();
     e.max_displacement_squared = if built.is_empty() {
         0.0
     } else {
-        largest_keeping_nan(pp.iter().zip(built).map(|(p, p0)| (p - p0).norm_squared()))
+        let built = &built[..n_local];
+        largest_keeping_nan(n_local, |k| (pp[k] - built[k]).norm_squared())
     };
     e
 }
@@ -324,13 +325,21 @@ fn gather_lower_slots(
     }
 }
 
-/// The largest of non-negative values (0 for none), NaN if any is; four running maxima, so
-/// that no step waits on the one before.
+/// The largest of `value(k)` for k in 0..n, non-negative values (0 for none), NaN if any is;
+/// four running maxima (value k goes into maximum k % 4), so that no step waits on the one
+/// before. The loop runs four values a turn, so that the four live in registers (with `k % 4`
+/// as an index they lived on the stack: a chain of stores and loads, a sixth of the body stage).
 #[inline(always)]
-fn largest_keeping_nan(values: impl Iterator<Item = Real>) -> Real {
+fn largest_keeping_nan(n: usize, value: impl Fn(usize) -> Real) -> Real {
     let mut m = [0.0; 4];
-    for (k, x) in values.enumerate() {
-        m[k % 4] = max_keeping_nan(m[k % 4], x);
+    let whole = n - n % 4;
+    for k in (0..whole).step_by(4) {
+        for (l, m) in m.iter_mut().enumerate() {
+            *m = max_keeping_nan(*m, value(k + l));
+        }
+    }
+    for k in whole..n {
+        m[k % 4] = max_keeping_nan(m[k % 4], value(k));
     }
     max_keeping_nan(max_keeping_nan(m[0], m[1]), max_keeping_nan(m[2], m[3]))
 }
@@ -359,14 +368,14 @@ mod tests {
         };
         // The chunk's maxima (four running ones): a NaN in any place of any of the four.
         for at in 0..9 {
-            let values = (0..9).map(|k| if k == at { Real::NAN } else { k as Real });
-            assert!(largest_keeping_nan(values).is_nan(), "NaN at {at}");
+            let value = |k: usize| if k == at { Real::NAN } else { k as Real };
+            assert!(largest_keeping_nan(9, value).is_nan(), "NaN at {at}");
         }
-        assert_eq!(
-            largest_keeping_nan([3.0, 7.0, 1.0, 2.0, 5.0].into_iter()),
-            7.0
-        );
-        assert_eq!(largest_keeping_nan(std::iter::empty()), 0.0);
+        let values = [3.0, 7.0, 1.0, 2.0, 5.0, 6.5, 0.0, 1.0, 4.0];
+        for n in 0..=values.len() {
+            let expected = values[..n].iter().copied().fold(0.0, Real::max);
+            assert_eq!(largest_keeping_nan(n, |k| values[k]), expected, "first {n}");
+        }
         assert!((calm + blown).max_speed.is_nan());
         assert!((blown + calm).max_speed.is_nan());
         assert_eq!((calm + blown).max_displacement_squared, 1.0);
