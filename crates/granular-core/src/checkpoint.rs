@@ -59,10 +59,14 @@ pub fn from_bytes(bytes: &[u8]) -> Result<State> {
             message: "not a granular checkpoint".into(),
         });
     }
-    bincode::deserialize(&bytes[MAGIC.len()..]).map_err(|e| GranularError::Io {
-        path: "<checkpoint>".into(),
-        message: format!("corrupt checkpoint: {e}"),
-    })
+    let mut state: State =
+        bincode::deserialize(&bytes[MAGIC.len()..]).map_err(|e| GranularError::Io {
+            path: "<checkpoint>".into(),
+            message: format!("corrupt checkpoint: {e}"),
+        })?;
+    // Derived, not saved.
+    state.contacts.pairs.build_reach();
+    Ok(state)
 }
 
 /// Saves a checkpoint atomically.

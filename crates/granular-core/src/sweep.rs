@@ -167,7 +167,7 @@ pub(crate) fn forces_and_bodies(
     let (pair_start, wall_start) = (&pairs.start, &store.walls.start);
     let strip_starts = balanced_strips(&pebble_of_chunk, pair_start, wall_start, n_strips);
     let strip_chunk = |s: usize| strip_starts[s];
-    let (lower_start, lower_slot) = (&pairs.lower_start, &pairs.lower_slot);
+    let (lower_start, lower_slot, reach) = (&pairs.lower_start, &pairs.lower_slot, &pairs.reach);
     let forces = ForceStage::new(
         PebbleView {
             pos: &p.pos,
@@ -204,6 +204,7 @@ pub(crate) fn forces_and_bodies(
         pebble_start,
         lower_start,
         lower_slot,
+        reach,
         offsets: if params.centred_pebbles {
             &[]
         } else {
@@ -526,14 +527,23 @@ fn run_strip(
             let acc = &accum[..pebbles.len()];
             contact_energy.push(acc.iter().fold(PebbleAccum::default(), |a, &e| a + e));
         }
-        // Whether a slot of an earlier strip refers to the chunk's pebbles (each pebble's lower
-        // slots ascend with their rows: its first is its lowest); never so in the first strip.
-        let (lower_start, lower_slot) = (bodies.lower_start, bodies.lower_slot);
+        // Whether a slot of an earlier strip may refer to the chunk's pebbles (never so in the
+        // first strip): whether a row before the strip reaches the chunk (may say so of a chunk
+        // that its rows jump over: that chunk waits for the second pass for nothing, with the
+        // same result). Without `reach`, exactly, from each pebble's lowest lower slot.
         let referred_to_earlier = s0 > 0
-            && (pa..pb).any(|q| {
-                lower_start[q] < lower_start[q + 1]
-                    && (lower_slot[lower_start[q] as usize] as usize) < s0
-            });
+            && match bodies.reach.get(p0) {
+                Some(&reach) if bodies.reach.len() == bodies.lower_start.len() => {
+                    reach as usize >= pa
+                }
+                _ => {
+                    let (lower_start, lower_slot) = (bodies.lower_start, bodies.lower_slot);
+                    (pa..pb).any(|q| {
+                        lower_start[q] < lower_start[q + 1]
+                            && (lower_slot[lower_start[q] as usize] as usize) < s0
+                    })
+                }
+            };
         if referred_to_earlier {
             left.push(c);
             continue;

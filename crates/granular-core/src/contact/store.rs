@@ -62,6 +62,12 @@ pub struct PairList {
     pub lower_start: Vec<u32>,
     /// Slot indices of the lower incidence.
     pub lower_slot: Vec<u32>,
+    /// For each pebble p (len = pebbles + 1): the largest partner in the rows of the pebbles
+    /// before p (0 for none). Derived from the rows with the lower incidence (not saved: a
+    /// loaded list gets it anew); lets the sweep see in O(1) whether rows before a strip refer
+    /// to a chunk of it, instead of a look at every pebble of the strip each step.
+    #[serde(skip)]
+    pub reach: Vec<u32>,
 }
 
 /// Disk-wall candidate list.
@@ -123,6 +129,24 @@ impl PairList {
         }
         self.lower_start = count;
         self.lower_slot = lower;
+        self.build_reach();
+    }
+
+    /// Rebuilds [`PairList::reach`] from the rows.
+    pub fn build_reach(&mut self) {
+        let n = self.start.len().saturating_sub(1);
+        let mut reach = Vec::with_capacity(n + 1);
+        reach.push(0u32);
+        for i in 0..n {
+            let row = self.row(i);
+            let last = if row.is_empty() {
+                0
+            } else {
+                self.slots[row.end - 1].other
+            };
+            reach.push(reach[i].max(last));
+        }
+        self.reach = reach;
     }
 }
 
@@ -156,6 +180,56 @@ pub(crate) fn match_rows(
             }
             if a < a_end && old_key(a) == k {
                 found(a, s);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{PairList, PairSlot};
+
+    /// A list of rows (pebble i's partners, ascending, each > i).
+    fn list(rows: &[&[u32]]) -> PairList {
+        let mut pairs = PairList {
+            start: vec![0],
+            ..PairList::default()
+        };
+        for (i, row) in rows.iter().enumerate() {
+            pairs.slots.extend(row.iter().map(|&other| PairSlot {
+                other,
+                owner: i as u32,
+                ..PairSlot::default()
+            }));
+            pairs.start.push(pairs.slots.len() as u32);
+        }
+        pairs.build_lower(rows.len());
+        pairs
+    }
+
+    /// `reach[p]` is the largest partner in the rows before p; wherever a slot of a row before
+    /// p0 has its partner in a range of pebbles at or after p0, `reach[p0]` reaches the range
+    /// (what the sweep relies on to find the chunks it must leave for its second pass).
+    #[test]
+    fn reach_is_the_largest_partner_of_the_rows_before() {
+        let pairs = list(&[&[2, 5], &[], &[3], &[4, 7], &[], &[6], &[], &[]]);
+        assert_eq!(pairs.reach, vec![0, 5, 5, 5, 7, 7, 7, 7, 7]);
+        let n = 8;
+        for p0 in 0..n {
+            for pa in p0..n {
+                for pb in pa + 1..=n {
+                    let referred = (pa..pb).any(|q| {
+                        let lower =
+                            pairs.lower_start[q] as usize..pairs.lower_start[q + 1] as usize;
+                        pairs.lower_slot[lower]
+                            .iter()
+                            .any(|&s| (pairs.slots[s as usize].owner as usize) < p0)
+                    });
+                    assert!(
+                        !referred || pairs.reach[p0] as usize >= pa,
+                        "rows before {p0} refer to {pa}..{pb}"
+                    );
+                }
             }
         }
     }

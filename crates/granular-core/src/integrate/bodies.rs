@@ -100,6 +100,8 @@ pub(crate) struct BodyStage<'a> {
     pub lower_start: &'a [u32],
     /// Slots of the lower incidence.
     pub lower_slot: &'a [u32],
+    /// The pair list's [`crate::contact::store::PairList::reach`] (empty if not built).
+    pub reach: &'a [u32],
     /// Pebble offsets in the body frame; empty when every pebble sits at its body's centre.
     pub offsets: &'a [Vec2],
     /// Pebble positions before the step.
