@@ -76,12 +76,35 @@ fn results_are_bitwise_identical_for_1_2_and_4_threads() {
 }
 
 /// The same without the energy ledger (the batched kernel's other variant), and the sweep's
-/// strips (640 bodies = 3 chunks: at 2 and 4 threads chunks 1 and 2 are left to the second pass).
+/// strips (640 bodies = 3 chunks: at 2 threads they trade rows, at 4 (3 strips, not one per
+/// thread) chunks 1 and 2 are left to the second pass).
 #[test]
 fn results_without_the_energy_ledger_are_bitwise_identical_for_1_2_and_4_threads() {
     let mut state = mixed_bed();
     state.params.track_energy = false;
     assert_bitwise_for_1_2_and_4_threads(&state);
+}
+
+/// Strips that trade rows (one strip per thread: the previous strip hands the next the rows
+/// that refer to its first chunks, whose body stage it runs itself at its end): a bed of 2,600
+/// disks (11 chunks of 256) settling in a narrow box (rows reach ~2 chunks ahead), with and
+/// without the ledger, on 1, 2, 3 and 11 threads (11: one chunk per strip, so a head chunk is
+/// also reached from two strips back and goes to the second pass) - the same bits.
+#[test]
+fn strips_that_trade_rows_give_the_same_bits() {
+    for track_energy in [true, false] {
+        let mut state = rained_bed(2_600, 0.12, 0.001, 0.0015, 0.3, 0.7, 7);
+        state.params.track_energy = track_energy;
+        let hashes: Vec<u64> = [1, 2, 3, 11]
+            .iter()
+            .map(|&t| run_cpu(&state, t, 1_500).state_hash())
+            .collect();
+        assert!(
+            hashes.iter().all(|&h| h == hashes[0]),
+            "ledger {track_energy}: {hashes:x?}"
+        );
+        assert_ne!(hashes[0], state.state_hash());
+    }
 }
 
 #[test]

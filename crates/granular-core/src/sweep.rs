@@ -7,16 +7,21 @@
 //! of earlier pebbles). The pebbles' new kinematics go into separate arrays (swapped in after
 //! the sweep), so no force kernel ever sees a moved pebble.
 //!
-//! In parallel the chunks are cut into contiguous strips, one task each: a strip runs forces then
-//! bodies chunk after chunk, except for a chunk that a row of an earlier strip refers to (usually
-//! the strip's first); those chunks are advanced in a second pass once every strip is done. No
-//! float depends on the strips or the threads: the results are bitwise the same for any number.
+//! In parallel the chunks are cut into contiguous strips (by work), one task each: a strip runs
+//! forces then bodies chunk after chunk, except for the chunks that rows of an earlier strip
+//! refer to (its first one or two). Where the strips run at once, one per thread, they trade:
+//! a strip first runs the forces of its tail (the chunks whose rows reach the next strip) and
+//! hands the next strip those slots' forces, and runs the bodies of its own head chunks last,
+//! with what the previous strip handed it. What is left (a chunk reached from two strips back,
+//! or strips that do not run at once) is advanced in a second pass once every strip is done.
+//! No float depends on the strips or the threads: the results are bitwise the same for any
+//! number.
 
 use crate::body::Particles;
 use crate::contact::store::{PairSlot, WallSlot};
 use crate::contact::{ContactStore, DeferredWork, MaterialTable};
 use crate::forces::{ChunkRows, ForceStage, PebbleAccum, PebbleView};
-use crate::integrate::{BodyChunk, BodyEnergy, BodyStage};
+use crate::integrate::{BodyChunk, BodyEnergy, BodyStage, HandedSlot};
 use crate::math::{Real, Vec2};
 use crate::state::BodyDamping;
 use crate::wall::WallSet;
@@ -53,6 +58,12 @@ pub(crate) struct SweepParams<'a> {
 struct Strip<'a> {
     /// First and one-past-last chunk.
     chunks: std::ops::Range<usize>,
+    /// What it trades with its neighbours (nothing where the strips do not run at once).
+    plan: StripPlan,
+    /// The hand-over from the previous strip (for `plan.head`) ...
+    receive: Option<&'a Handoff>,
+    /// ... and to the next (of `plan.tail`).
+    publish: Option<&'a Handoff>,
     pair_slots: &'a mut [PairSlot],
     deferred: &'a mut [DeferredWork],
     wall_slots: &'a mut [WallSlot],
@@ -228,6 +239,15 @@ pub(crate) fn forces_and_bodies(
     let wall_ends = strip_ends(&|c| wall_start[pebble_of_chunk[c]] as usize);
     let energy = params.track_energy;
     let none = vec![0; n_strips];
+    // The strips trade rows only where they run at once, one per thread (else one might wait
+    // for another queued behind it on its own thread), and with the pair list's reach.
+    let trading = strips_run_at_once(n_strips) && reach.len() == lower_start.len();
+    let plans = if trading {
+        plan_trades(&strip_starts, &pebble_of_chunk, reach)
+    } else {
+        vec![StripPlan::default(); n_strips]
+    };
+    let handoffs: Vec<Handoff> = (0..n_strips).map(|_| Handoff::default()).collect();
     let strips: Vec<Strip> = {
         let mut pair_slots = split_at_ends(&mut pairs.slots, &pair_ends).into_iter();
         let mut deferred =
@@ -247,6 +267,12 @@ pub(crate) fn forces_and_bodies(
         (0..n_strips)
             .map(|s| Strip {
                 chunks: strip_chunk(s)..strip_chunk(s + 1),
+                receive: (!plans[s].head.is_empty()).then(|| &handoffs[s]),
+                publish: plans
+                    .get(s + 1)
+                    .is_some_and(|next| !next.head.is_empty())
+                    .then(|| &handoffs[s + 1]),
+                plan: plans[s].clone(),
                 pair_slots: pair_slots.next().unwrap(),
                 deferred: deferred.next().unwrap(),
                 wall_slots: wall_slots.next().unwrap(),
@@ -322,16 +348,17 @@ pub(crate) fn forces_and_bodies(
         let slots = &pairs.slots;
         let late: Vec<(usize, BodyEnergy)> = chunks
             .into_par_iter()
-            .map(|(c, chunk)| (c, bodies.chunk(chunk, slots, 0)))
+            .map(|(c, chunk)| (c, bodies.chunk(chunk, slots, 0, &[]).0))
             .collect();
         energies.extend(late);
-        energies.sort_by_key(|e| e.0);
     }
     let second_pass_s = second_pass.elapsed().as_secs_f64();
     std::mem::swap(&mut p.pos, &mut next.pos);
     std::mem::swap(&mut p.vel, &mut next.vel);
     std::mem::swap(&mut p.omega, &mut next.omega);
-    // In chunk order: the sums do not depend on the strips.
+    // In chunk order (strips do their head chunks last, the second pass comes after them): the
+    // sums do not depend on the strips.
+    energies.sort_unstable_by_key(|e| e.0);
     let energy = energies
         .into_iter()
         .fold(BodyEnergy::default(), |a, (_, e)| a + e);
@@ -365,7 +392,7 @@ fn run_strips_on_own_threads<T: Send, R: Send>(
     strips: Vec<T>,
     run: impl Fn(T) -> R + Sync + Send,
 ) -> Vec<R> {
-    if strips.len() == 1 || strips.len() != rayon::current_num_threads() {
+    if !strips_run_at_once(strips.len()) {
         return strips.into_par_iter().map(run).collect();
     }
     let n_strips = strips.len();
@@ -399,6 +426,11 @@ fn run_strips_on_own_threads<T: Send, R: Send>(
         keep_workers_awake();
     }
     results
+}
+
+/// Whether [`run_strips_on_own_threads`] runs `n_strips` strips at once, one per thread.
+fn strips_run_at_once(n_strips: usize) -> bool {
+    n_strips > 1 && n_strips == rayon::current_num_threads()
 }
 
 /// Whether threads wait awake: only when the pool has no more threads than the machine has
@@ -470,24 +502,149 @@ fn pick<'a, T>(mut slice: &'a mut [T], ranges: &[std::ops::Range<usize>]) -> Vec
     out
 }
 
-/// One strip: forces then bodies chunk by chunk, except for the chunks left for the second pass
-/// (a row of an earlier strip refers to them).
+/// What a strip does out of the plain chunk order, so that the chunks at its start need no
+/// second pass: the previous strip hands over the rows that refer to them.
+#[derive(Debug, Clone, Default, PartialEq)]
+struct StripPlan {
+    /// Chunks whose forces run first, before all the others: their rows may refer to the next
+    /// strip's `head`, and go to it as soon as they are done.
+    tail: std::ops::Range<usize>,
+    /// The next strip's head pebbles, whose lower slots in this strip it hands over.
+    next_head_pebbles: std::ops::Range<usize>,
+    /// Chunks whose rows of earlier strips are all in the previous strip's rows: their body
+    /// stage runs at the strip's end, with what the previous strip handed over.
+    head: std::ops::Range<usize>,
+}
+
+/// The trades of each strip (`strip_starts`: first chunk of each strip, then the chunk count),
+/// from the pair list's `reach`: chunk c of strip s (first pebble p0) may be referred to by a
+/// row before the strip iff `reach[p0] >= first pebble of c`; such a chunk is a head chunk if
+/// no row before the previous strip reaches it (else it is left for the second pass).
+fn plan_trades(strip_starts: &[usize], pebble_of_chunk: &[usize], reach: &[u32]) -> Vec<StripPlan> {
+    let n_strips = strip_starts.len() - 1;
+    let mut plans = vec![StripPlan::default(); n_strips];
+    for s in 1..n_strips {
+        let (chunks, p0) = (
+            strip_starts[s]..strip_starts[s + 1],
+            pebble_of_chunk[strip_starts[s]],
+        );
+        let p_previous = pebble_of_chunk[strip_starts[s - 1]];
+        let (reach_before, reach_before_previous) =
+            (reach[p0] as usize, reach[p_previous] as usize);
+        // Head: reach_before_previous < first pebble <= reach_before (ascending in c).
+        let head_start = chunks.start
+            + pebble_of_chunk[chunks.clone()].partition_point(|&pa| pa <= reach_before_previous);
+        let head_end = chunks.start
+            + pebble_of_chunk[chunks.clone()].partition_point(|&pa| pa <= reach_before);
+        if head_start >= head_end {
+            continue;
+        }
+        let pebbles = pebble_of_chunk[head_start]..pebble_of_chunk[head_end];
+        // The previous strip's first row whose partners may reach the head, and its chunk.
+        let first_row = p_previous
+            + reach[p_previous + 1..=p0].partition_point(|&r| (r as usize) < pebbles.start);
+        let previous = strip_starts[s - 1]..chunks.start;
+        let tail_start = previous.start
+            + pebble_of_chunk[previous.clone()].partition_point(|&pa| pa <= first_row)
+            - 1;
+        plans[s].head = head_start..head_end;
+        plans[s - 1].tail = tail_start.max(previous.start)..previous.end;
+        plans[s - 1].next_head_pebbles = pebbles;
+    }
+    plans
+}
+
+/// What one strip hands the next in a step: the force and moment of each of its slots that a
+/// head pebble of the next strip has below that strip's first slot, in the order of the lower
+/// incidence.
+#[derive(Default)]
+struct Handoff {
+    state: std::sync::Mutex<Handed>,
+    changed: std::sync::Condvar,
+    /// Set with the state (for a wait that spins before it sleeps).
+    settled: std::sync::atomic::AtomicBool,
+}
+
+#[derive(Default)]
+enum Handed {
+    #[default]
+    Waiting,
+    Ready(Vec<HandedSlot>),
+    /// The strip that was to hand over stopped (panicked) first.
+    Abandoned,
+}
+
+impl Handoff {
+    fn settle(&self, to: Handed) {
+        *self
+            .state
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner) = to;
+        self.settled.store(true, Ordering::Release);
+        self.changed.notify_all();
+    }
+
+    /// Waits (awake at first) for the hand-over; `None` if the other strip stopped first.
+    fn take(&self) -> Option<Vec<HandedSlot>> {
+        wait_awake(|| self.settled.load(Ordering::Acquire), WAIT_FOR_STRIPS);
+        let mut state = self
+            .state
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        while matches!(*state, Handed::Waiting) {
+            state = self
+                .changed
+                .wait(state)
+                .unwrap_or_else(std::sync::PoisonError::into_inner);
+        }
+        match std::mem::replace(&mut *state, Handed::Abandoned) {
+            Handed::Ready(slots) => Some(slots),
+            _ => None,
+        }
+    }
+}
+
+/// Abandons a hand-over that was not made when dropped (a strip that panics), so that the
+/// strip waiting for it stops waiting.
+struct HandOver<'h>(Option<&'h Handoff>);
+
+impl HandOver<'_> {
+    fn give(&mut self, slots: Vec<HandedSlot>) {
+        if let Some(h) = self.0.take() {
+            h.settle(Handed::Ready(slots));
+        }
+    }
+}
+
+impl Drop for HandOver<'_> {
+    fn drop(&mut self) {
+        if let Some(h) = self.0.take() {
+            h.settle(Handed::Abandoned);
+        }
+    }
+}
+
+/// One strip: the forces of its tail chunks first (handed to the next strip at once), then
+/// forces and bodies chunk by chunk, except for its head chunks (their bodies at the end, with
+/// what the previous strip handed over) and the chunks left for the second pass (a row before
+/// the previous strip may refer to them, or the strips do not trade).
 fn run_strip(
     forces: &ForceStage,
     bodies: &BodyStage,
-    st: Strip,
+    mut st: Strip,
     pebble_of_chunk: &[usize],
     n_bodies: usize,
     energy: bool,
 ) -> StripResult {
+    // Made before any work, so that a panic in it abandons the hand-over.
+    let mut hand_over = HandOver(st.publish.take());
     let first_chunk = st.chunks.start;
     let p0 = pebble_of_chunk[first_chunk];
     let b0 = first_chunk * BODY_CHUNK;
-    let (pair_start, wall_start) = (forces.pair_start(), forces.wall_start());
-    let (s0, w0) = (pair_start[p0] as usize, wall_start[p0] as usize);
+    let s0 = forces.pair_start()[p0] as usize;
     let mut done = Vec::with_capacity(st.chunks.len());
     let mut left = Vec::new();
-    let mut contact_energy = Vec::with_capacity(if energy { st.chunks.len() } else { 0 });
+    let mut contact_energy = vec![PebbleAccum::default(); if energy { st.chunks.len() } else { 0 }];
     // The energy terms of a chunk's pebbles, summed in pebble order as soon as its forces are done.
     let most_pebbles = st
         .chunks
@@ -496,42 +653,34 @@ fn run_strip(
         .max()
         .unwrap_or(0);
     let mut accum = vec![PebbleAccum::default(); if energy { most_pebbles } else { 0 }];
-    for c in st.chunks.clone() {
-        let (pa, pb) = (pebble_of_chunk[c], pebble_of_chunk[c + 1]);
-        let rows = pair_start[pa] as usize - s0..pair_start[pb] as usize - s0;
-        let walls = wall_start[pa] as usize - w0..wall_start[pb] as usize - w0;
-        let pebbles = pa - p0..pb - p0;
-        let acc = if energy {
-            let acc = &mut accum[..pebbles.len()];
-            acc.fill(PebbleAccum::default());
-            acc
-        } else {
-            &mut []
-        };
-        forces.chunk(
-            pa,
-            ChunkRows {
-                force: &mut st.pebble_force[pebbles.clone()],
-                torque: &mut st.pebble_torque[pebbles.clone()],
-                pair_slots: &mut st.pair_slots[rows.clone()],
-                wall_slots: &mut st.wall_slots[walls],
-                deferred: if energy {
-                    &mut st.deferred[rows]
-                } else {
-                    &mut []
-                },
-                acc,
-            },
-        );
+    let mut chunk_forces = |st: &mut Strip, c: usize| {
+        let e = strip_chunk_forces(forces, st, c, pebble_of_chunk, &mut accum, energy);
         if energy {
-            let acc = &accum[..pebbles.len()];
-            contact_energy.push(acc.iter().fold(PebbleAccum::default(), |a, &e| a + e));
+            contact_energy[c - first_chunk] = e;
         }
+    };
+    for c in st.plan.tail.clone() {
+        chunk_forces(&mut st, c);
+    }
+    if !st.plan.tail.is_empty() {
+        // The next strip's head pebbles' lower slots in this strip, in lower-incidence order.
+        let (lower_start, lower_slot) = (bodies.lower_start, bodies.lower_slot);
+        let next_first_slot = forces.pair_start()[pebble_of_chunk[st.chunks.end]] as usize;
+        let entries = lower_start[st.plan.next_head_pebbles.start] as usize
+            ..lower_start[st.plan.next_head_pebbles.end] as usize;
+        let handed: Vec<HandedSlot> = lower_slot[entries]
+            .iter()
+            .filter(|&&slot| (slot as usize) < next_first_slot)
+            .map(|&slot| HandedSlot::of(&st.pair_slots[slot as usize - s0]))
+            .collect();
+        hand_over.give(handed);
+    }
+    let referred_to_earlier = |pa: usize, pb: usize| {
         // Whether a slot of an earlier strip may refer to the chunk's pebbles (never so in the
         // first strip): whether a row before the strip reaches the chunk (may say so of a chunk
         // that its rows jump over: that chunk waits for the second pass for nothing, with the
         // same result). Without `reach`, exactly, from each pebble's lowest lower slot.
-        let referred_to_earlier = s0 > 0
+        s0 > 0
             && match bodies.reach.get(p0) {
                 Some(&reach) if bodies.reach.len() == bodies.lower_start.len() => {
                     reach as usize >= pa
@@ -543,27 +692,47 @@ fn run_strip(
                             && (lower_slot[lower_start[q] as usize] as usize) < s0
                     })
                 }
-            };
-        if referred_to_earlier {
+            }
+    };
+    for c in st.chunks.clone() {
+        if !st.plan.tail.contains(&c) {
+            chunk_forces(&mut st, c);
+        }
+        if st.plan.head.contains(&c) {
+            continue;
+        }
+        if referred_to_earlier(pebble_of_chunk[c], pebble_of_chunk[c + 1]) {
             left.push(c);
             continue;
         }
-        let body_range = c * BODY_CHUNK - b0..((c + 1) * BODY_CHUNK).min(n_bodies) - b0;
-        let chunk = BodyChunk {
-            first_body: c * BODY_CHUNK,
-            pos: &mut st.pos[body_range.clone()],
-            angle: &mut st.angle[body_range.clone()],
-            vel: &mut st.vel[body_range.clone()],
-            omega: &mut st.omega[body_range.clone()],
-            force: &mut st.force[body_range.clone()],
-            torque: &mut st.torque[body_range],
-            pebble_force: &mut st.pebble_force[pebbles.clone()],
-            pebble_torque: &mut st.pebble_torque[pebbles.clone()],
-            next_pos: &mut st.next_pos[pebbles.clone()],
-            next_vel: &mut st.next_vel[pebbles.clone()],
-            next_omega: &mut st.next_omega[pebbles],
+        let e = strip_chunk_bodies(bodies, &mut st, c, pebble_of_chunk, (b0, s0), n_bodies, &[]);
+        done.push((c, e.0));
+    }
+    if let Some(handoff) = st.receive {
+        let Some(handed) = handoff.take() else {
+            // The previous strip stopped (its panic reaches the caller): nothing more to do.
+            return StripResult {
+                done,
+                left,
+                contact_energy,
+            };
         };
-        done.push((c, bodies.chunk(chunk, st.pair_slots, s0)));
+        let mut from = 0;
+        for c in st.plan.head.clone() {
+            let handed = &handed[from..];
+            let (e, taken) = strip_chunk_bodies(
+                bodies,
+                &mut st,
+                c,
+                pebble_of_chunk,
+                (b0, s0),
+                n_bodies,
+                handed,
+            );
+            from += taken;
+            done.push((c, e));
+        }
+        debug_assert_eq!(from, handed.len(), "every handed slot taken");
     }
     StripResult {
         done,
@@ -572,9 +741,142 @@ fn run_strip(
     }
 }
 
+/// The force stage of chunk `c` of the strip; its contact energy terms (zero without `energy`).
+fn strip_chunk_forces(
+    forces: &ForceStage,
+    st: &mut Strip,
+    c: usize,
+    pebble_of_chunk: &[usize],
+    accum: &mut [PebbleAccum],
+    energy: bool,
+) -> PebbleAccum {
+    let (pair_start, wall_start) = (forces.pair_start(), forces.wall_start());
+    let p0 = pebble_of_chunk[st.chunks.start];
+    let (s0, w0) = (pair_start[p0] as usize, wall_start[p0] as usize);
+    let (pa, pb) = (pebble_of_chunk[c], pebble_of_chunk[c + 1]);
+    let rows = pair_start[pa] as usize - s0..pair_start[pb] as usize - s0;
+    let walls = wall_start[pa] as usize - w0..wall_start[pb] as usize - w0;
+    let pebbles = pa - p0..pb - p0;
+    let acc = if energy {
+        let acc = &mut accum[..pebbles.len()];
+        acc.fill(PebbleAccum::default());
+        acc
+    } else {
+        &mut []
+    };
+    forces.chunk(
+        pa,
+        ChunkRows {
+            force: &mut st.pebble_force[pebbles.clone()],
+            torque: &mut st.pebble_torque[pebbles.clone()],
+            pair_slots: &mut st.pair_slots[rows.clone()],
+            wall_slots: &mut st.wall_slots[walls],
+            deferred: if energy {
+                &mut st.deferred[rows]
+            } else {
+                &mut []
+            },
+            acc,
+        },
+    );
+    if energy {
+        accum[..pebbles.len()]
+            .iter()
+            .fold(PebbleAccum::default(), |a, &e| a + e)
+    } else {
+        PebbleAccum::default()
+    }
+}
+
+/// The body stage of chunk `c` of the strip (`b0`: the strip's first body, `s0` its first
+/// slot), with the lower slots before the strip from `handed`; its energy terms and how many
+/// of `handed` it took.
+#[allow(clippy::too_many_arguments)]
+fn strip_chunk_bodies(
+    bodies: &BodyStage,
+    st: &mut Strip,
+    c: usize,
+    pebble_of_chunk: &[usize],
+    (b0, s0): (usize, usize),
+    n_bodies: usize,
+    handed: &[HandedSlot],
+) -> (BodyEnergy, usize) {
+    let p0 = pebble_of_chunk[st.chunks.start];
+    let pebbles = pebble_of_chunk[c] - p0..pebble_of_chunk[c + 1] - p0;
+    let body_range = c * BODY_CHUNK - b0..((c + 1) * BODY_CHUNK).min(n_bodies) - b0;
+    let chunk = BodyChunk {
+        first_body: c * BODY_CHUNK,
+        pos: &mut st.pos[body_range.clone()],
+        angle: &mut st.angle[body_range.clone()],
+        vel: &mut st.vel[body_range.clone()],
+        omega: &mut st.omega[body_range.clone()],
+        force: &mut st.force[body_range.clone()],
+        torque: &mut st.torque[body_range],
+        pebble_force: &mut st.pebble_force[pebbles.clone()],
+        pebble_torque: &mut st.pebble_torque[pebbles.clone()],
+        next_pos: &mut st.next_pos[pebbles.clone()],
+        next_vel: &mut st.next_vel[pebbles.clone()],
+        next_omega: &mut st.next_omega[pebbles],
+    };
+    bodies.chunk(chunk, st.pair_slots, s0, handed)
+}
+
 #[cfg(test)]
 mod tests {
-    use super::{balanced_strips, run_strips_on_own_threads};
+    use super::{balanced_strips, plan_trades, run_strips_on_own_threads};
+    use super::{HandOver, Handoff, StripPlan};
+
+    /// The trades on a list whose rows reach 300 pebbles ahead (chunks of 256): a strip's head
+    /// is the chunks its previous strip's rows reach, its tail the chunks whose rows reach the
+    /// next strip's head; a chunk also reached from two strips back is no head (second pass).
+    #[test]
+    fn strips_trade_the_rows_that_reach_across() {
+        let n = 10 * 256;
+        let pebble_of_chunk: Vec<usize> = (0..=10).map(|c| 256 * c).collect();
+        // reach[p]: the largest partner of the rows before p (row i reaches i + 300).
+        let reach: Vec<u32> = (0..=n)
+            .map(|p| {
+                if p == 0 {
+                    0
+                } else {
+                    (p - 1 + 300).min(n - 1) as u32
+                }
+            })
+            .collect();
+        let plans = plan_trades(&[0, 5, 10], &pebble_of_chunk, &reach);
+        // Strip 1 starts at pebble 1280; rows before it reach 1579: chunks 5 and 6 (1280, 1536).
+        assert_eq!(plans[1].head, 5..7);
+        // The first row reaching 1280 is 980, in chunk 3: strip 0's tail is chunks 3 and 4.
+        assert_eq!(plans[0].tail, 3..5);
+        assert_eq!(plans[0].next_head_pebbles, 1280..1792);
+        assert_eq!((plans[1].tail.clone(), plans[0].head.clone()), (0..0, 0..0));
+        // One chunk per strip: chunk 2 is reached from strip 0 (two back): no head for strip 2;
+        // chunk 1 is strip 1's head, handed over by strip 0 (its only chunk, all of it tail).
+        let plans = plan_trades(&[0, 1, 2, 3], &pebble_of_chunk[..=3], &reach[..=768]);
+        assert_eq!(plans[1].head, 1..2);
+        assert_eq!(plans[0].tail, 0..1);
+        assert_eq!(plans[2], StripPlan::default());
+        assert_eq!(plans[1].tail, 0..0);
+    }
+
+    /// A strip that stops before it hands over (a panic) abandons the hand-over: the strip
+    /// waiting for it gets `None` instead of waiting forever; one that hands over is taken.
+    #[test]
+    fn an_abandoned_hand_over_ends_the_wait() {
+        let handoff = Handoff::default();
+        std::thread::scope(|s| {
+            s.spawn(|| {
+                let _unmade = HandOver(Some(&handoff));
+                std::thread::sleep(std::time::Duration::from_millis(20));
+            });
+            assert!(handoff.take().is_none());
+        });
+        let handoff = Handoff::default();
+        std::thread::scope(|s| {
+            s.spawn(|| HandOver(Some(&handoff)).give(vec![Default::default(); 3]));
+            assert_eq!(handoff.take().map(|v| v.len()), Some(3));
+        });
+    }
 
     /// The strips cover the chunks in order, each at least one, and none has more work than an
     /// even share plus one chunk's; an even load gets the even cut.

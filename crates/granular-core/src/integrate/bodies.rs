@@ -147,18 +147,48 @@ pub(crate) struct BodyChunk<'a> {
 }
 
 impl BodyStage<'_> {
-    /// Advances one chunk; `slots[s - slot_base]` must hold every lower-triangle slot `s` of
-    /// the chunk's pebbles, final for this step.
-    pub(crate) fn chunk(&self, c: BodyChunk, slots: &[PairSlot], slot_base: usize) -> BodyEnergy {
+    /// Advances one chunk; `slots[s - slot_base]` must hold every lower-triangle slot `s >=
+    /// slot_base` of the chunk's pebbles, final for this step, and `handed` the force and
+    /// moment (`force`, `torque_other`) of each one below `slot_base`, in the order of the
+    /// lower incidence (what another strip handed over). Returns the energy terms and how many
+    /// of `handed` it took.
+    pub(crate) fn chunk(
+        &self,
+        c: BodyChunk,
+        slots: &[PairSlot],
+        slot_base: usize,
+        handed: &[HandedSlot],
+    ) -> (BodyEnergy, usize) {
         // Every body of the chunk a single disk (the usual granular bed; as many pebbles as
         // bodies means that, since every body has at least one: a clump without disks is
         // refused): the same arithmetic with the pebble loops known to run once.
         let single = c.next_pos.len() == c.pos.len();
+        let s = (slots, slot_base, handed);
         match (single, self.track_energy) {
-            (true, false) => integrate_chunk::<true, false>(self, c, slots, slot_base),
-            (true, true) => integrate_chunk::<true, true>(self, c, slots, slot_base),
-            (false, false) => integrate_chunk::<false, false>(self, c, slots, slot_base),
-            (false, true) => integrate_chunk::<false, true>(self, c, slots, slot_base),
+            (true, false) => integrate_chunk::<true, false>(self, c, s),
+            (true, true) => integrate_chunk::<true, true>(self, c, s),
+            (false, false) => integrate_chunk::<false, false>(self, c, s),
+            (false, true) => integrate_chunk::<false, true>(self, c, s),
+        }
+    }
+}
+
+/// A lower-triangle slot's force and moment on its partner, handed from the strip that owns
+/// the slot to the strip that owns the partner.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub(crate) struct HandedSlot {
+    /// The slot's `force` (on its owner; the partner gets the opposite) [N].
+    pub force: Vec2,
+    /// The slot's `torque_other` (on the partner) [N m].
+    pub torque_other: Real,
+}
+
+impl HandedSlot {
+    /// What a slot hands over.
+    pub(crate) fn of(slot: &PairSlot) -> HandedSlot {
+        HandedSlot {
+            force: slot.force,
+            torque_other: slot.torque_other,
         }
     }
 }
@@ -169,9 +199,8 @@ impl BodyStage<'_> {
 fn integrate_chunk<const SINGLE: bool, const E: bool>(
     sh: &BodyStage,
     c: BodyChunk,
-    slots: &[PairSlot],
-    slot_base: usize,
-) -> BodyEnergy {
+    (slots, slot_base, handed): (&[PairSlot], usize, &[HandedSlot]),
+) -> (BodyEnergy, usize) {
     let BodyChunk {
         first_body,
         pos,
@@ -210,15 +239,26 @@ fn integrate_chunk<const SINGLE: bool, const E: bool>(
     let offsets = sh.offsets.get(pebbles_of_chunk.clone()).unwrap_or(&[]);
     // The build positions of this chunk's pebbles (none before the first build).
     let built = sh.built.get(pebbles_of_chunk).unwrap_or(&[]);
-    gather_lower_slots(
-        lower_start,
-        sh.lower_slot,
-        slots,
-        slot_base,
-        first_pebble,
-        pf,
-        pt,
-    );
+    let taken = if handed.is_empty() {
+        gather_lower_slots(
+            lower_start,
+            sh.lower_slot,
+            slots,
+            slot_base,
+            first_pebble,
+            pf,
+            pt,
+        );
+        0
+    } else {
+        gather_lower_slots_handed(
+            lower_start,
+            sh.lower_slot,
+            (slots, slot_base, handed),
+            pf,
+            pt,
+        )
+    };
     for k in 0..n {
         let body = first_body + k;
         let (m, inertia, fixed) = (mass[k], inertia[k], fixed[k]);
@@ -299,7 +339,7 @@ fn integrate_chunk<const SINGLE: bool, const E: bool>(
         let built = &built[..n_local];
         largest_keeping_nan(n_local, |k| (pp[k] - built[k]).norm_squared())
     };
-    e
+    (e, taken)
 }
 
 /// Adds each pebble's lower-triangle slots (`lower_start`: the chunk's pebbles' row starts in
@@ -325,6 +365,38 @@ fn gather_lower_slots(
         pf[q] -= slot.force;
         pt[q] += slot.torque_other;
     }
+}
+
+/// [`gather_lower_slots`] where the slots below `slot_base` are another strip's: their force
+/// and moment come from `handed`, in order (the same subtractions and additions in the same
+/// order: the same bits). Returns how many of `handed` it took. The partner of a handed slot is
+/// found from the entry's place in `lower_start` (a loop per pebble: only for the few chunks at
+/// a strip's start).
+#[inline(always)]
+fn gather_lower_slots_handed(
+    lower_start: &[u32],
+    lower_slot: &[u32],
+    (slots, slot_base, handed): (&[PairSlot], usize, &[HandedSlot]),
+    pf: &mut [Vec2],
+    pt: &mut [Real],
+) -> usize {
+    let mut taken = 0;
+    for q in 0..pf.len() {
+        for &s in &lower_slot[lower_start[q] as usize..lower_start[q + 1] as usize] {
+            let s = s as usize;
+            let (force, torque_other) = if s < slot_base {
+                let h = handed[taken];
+                taken += 1;
+                (h.force, h.torque_other)
+            } else {
+                let slot = &slots[s - slot_base];
+                (slot.force, slot.torque_other)
+            };
+            pf[q] -= force;
+            pt[q] += torque_other;
+        }
+    }
+    taken
 }
 
 /// The largest of `value(k)` for k in 0..n, non-negative values (0 for none), NaN if any is;

@@ -6,6 +6,6 @@ pub mod time_step;
 pub mod walls;
 
 pub use bodies::BodyEnergy;
-pub(crate) use bodies::{BodyChunk, BodyStage};
+pub(crate) use bodies::{BodyChunk, BodyStage, HandedSlot};
 pub use time_step::critical_time_step;
 pub use walls::{wall_stage, WallEnergy};
