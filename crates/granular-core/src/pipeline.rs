@@ -121,8 +121,15 @@ impl CpuPipeline {
             .offset
             .iter()
             .all(|o| o.x == 0.0 && o.y == 0.0);
+        // The second largest pebble displacement, known after the first step of the call.
+        let mut second_displacement = None;
         for _ in 0..n {
-            self.single_step(state, applied_loads, centred_pebbles)?;
+            second_displacement = Some(self.single_step(
+                state,
+                applied_loads,
+                centred_pebbles,
+                second_displacement,
+            )?);
         }
         Ok(StepReport {
             steps: n,
@@ -132,12 +139,15 @@ impl CpuPipeline {
         })
     }
 
+    /// One step; `second_displacement`: the second largest pebble displacement since the last
+    /// rebuild, as of the last step (if known). Returns this step's.
     fn single_step(
         &mut self,
         state: &mut State,
         applied_loads: bool,
         centred_pebbles: bool,
-    ) -> Result<()> {
+        second_displacement: Option<Real>,
+    ) -> Result<Real> {
         let params = state.params;
         if let TimeStep::Auto { safety } = params.time_step {
             if state.step % params.time_step_interval == 0 && state.step > 0 {
@@ -158,7 +168,8 @@ impl CpuPipeline {
             clock = now;
         };
         let times = &mut self.stage_times;
-        if broad_phase::needs_rebuild_after_step(&state.contacts, &state.walls) {
+        if broad_phase::needs_rebuild_after_step(&state.contacts, &state.walls, second_displacement)
+        {
             broad_phase::rebuild(&mut state.contacts, &state.particles.pebbles, &state.walls);
         }
         lap(&mut times.neighbours);
@@ -189,6 +200,7 @@ impl CpuPipeline {
         times.forces_and_bodies -= second_pass_s;
         times.deferred_bodies += second_pass_s;
         state.contacts.max_displacement = body_energy.max_displacement_squared.sqrt();
+        let second_displacement = body_energy.second_displacement_squared.sqrt();
         let wall_work = wall_stage(
             &mut state.walls,
             &state.contacts,
@@ -233,7 +245,7 @@ impl CpuPipeline {
         state.contacts.dt_previous = dt;
         state.time += dt;
         state.step += 1;
-        Ok(())
+        Ok(second_displacement)
     }
 }
 

@@ -50,8 +50,16 @@ fn max_wall_displacement(store: &ContactStore, walls: &WallSet) -> Option<Real> 
 }
 
 /// [`needs_rebuild`] inside the step loop: the pebble displacement comes from the body
-/// integration of the last step (`store.max_displacement`) instead of a pass of its own.
-pub fn needs_rebuild_after_step(store: &ContactStore, walls: &WallSet) -> bool {
+/// integration of the last step (`store.max_displacement`) instead of a pass of its own, and
+/// with it the second largest (`second_pebble`, of another pebble, when known; else the
+/// largest again): a pair of pebbles can have closed by at most the two largest displacements
+/// together, so the list holds while they add up to no more than the skin (less often rebuilt
+/// than on twice the largest, where one pebble moves much more than the rest).
+pub fn needs_rebuild_after_step(
+    store: &ContactStore,
+    walls: &WallSet,
+    second_pebble: Option<Real>,
+) -> bool {
     if store.stale || !store.max_displacement.is_finite() {
         return true;
     }
@@ -59,7 +67,9 @@ pub fn needs_rebuild_after_step(store: &ContactStore, walls: &WallSet) -> bool {
         return true;
     };
     let max_pebble = store.max_displacement;
-    2.0 * max_pebble > store.skin || max_pebble + max_wall > store.skin
+    let second = second_pebble.unwrap_or(max_pebble);
+    // Written so that a NaN asks for a rebuild.
+    !(max_pebble + second <= store.skin && max_pebble + max_wall <= store.skin)
 }
 
 /// Rebuilds the neighbour lists, carrying the contact histories over.

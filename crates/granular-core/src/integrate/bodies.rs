@@ -29,8 +29,11 @@ pub struct BodyEnergy {
     pub kinetic_rotation: Real,
     /// Largest speed at t + dt/2 [m/s] (instability check).
     pub max_speed: Real,
-    /// Largest squared displacement of a pebble since the neighbour list was built [m^2].
+    /// Largest squared displacement of a pebble since the neighbour list was built [m^2] ...
     pub max_displacement_squared: Real,
+    /// ... and the second largest (of another pebble; NaN if the largest is): no pair can have
+    /// closed by more than the roots' sum.
+    pub second_displacement_squared: Real,
 }
 
 impl std::ops::Add for BodyEnergy {
@@ -47,6 +50,13 @@ impl std::ops::Add for BodyEnergy {
             max_displacement_squared: max_keeping_nan(
                 self.max_displacement_squared,
                 o.max_displacement_squared,
+            ),
+            second_displacement_squared: second_of_two_pairs(
+                (
+                    self.max_displacement_squared,
+                    self.second_displacement_squared,
+                ),
+                (o.max_displacement_squared, o.second_displacement_squared),
             ),
         }
     }
@@ -333,11 +343,11 @@ fn integrate_chunk<const SINGLE: bool, const E: bool>(
     // body that the compiler keeps in memory (the loop has too many live values).
     // sqrt is monotonic: the largest speed is the root of the largest square.
     e.max_speed = largest_keeping_nan(n, |k| vel[k].norm_squared()).sqrt();
-    e.max_displacement_squared = if built.is_empty() {
-        0.0
+    (e.max_displacement_squared, e.second_displacement_squared) = if built.is_empty() {
+        (0.0, 0.0)
     } else {
         let built = &built[..n_local];
-        largest_keeping_nan(n_local, |k| (pp[k] - built[k]).norm_squared())
+        two_largest_keeping_nan(n_local, |k| (pp[k] - built[k]).norm_squared())
     };
     (e, taken)
 }
@@ -399,6 +409,46 @@ fn gather_lower_slots_handed(
     taken
 }
 
+/// The second largest of the values of two groups, each given as (largest, second largest).
+#[inline(always)]
+fn second_of_two_pairs(a: (Real, Real), b: (Real, Real)) -> Real {
+    // The second largest of all four: the larger of the smaller top and the larger second.
+    if a.0.is_nan() || b.0.is_nan() {
+        return Real::NAN;
+    }
+    max_keeping_nan(a.0.min(b.0), max_keeping_nan(a.1, b.1))
+}
+
+/// The largest and the second largest of `value(k)` for k in 0..n (non-negative values, 0 for
+/// none; NaN in both if any is NaN): four running pairs (value k into pair k % 4), merged.
+#[inline(always)]
+fn two_largest_keeping_nan(n: usize, value: impl Fn(usize) -> Real) -> (Real, Real) {
+    let mut top = [(0.0, 0.0); 4];
+    // A value into its pair: the new second is the larger of the old second and the smaller of
+    // the old top and the value (no branch); a NaN sticks in the top.
+    let add = |(first, second): (Real, Real), x: Real| -> (Real, Real) {
+        let smaller = if x < first { x } else { first };
+        (max_keeping_nan(first, x), max_keeping_nan(second, smaller))
+    };
+    let whole = n - n % 4;
+    for k in (0..whole).step_by(4) {
+        for (l, t) in top.iter_mut().enumerate() {
+            *t = add(*t, value(k + l));
+        }
+    }
+    for k in whole..n {
+        top[k % 4] = add(top[k % 4], value(k));
+    }
+    let merge =
+        |a: (Real, Real), b: (Real, Real)| (max_keeping_nan(a.0, b.0), second_of_two_pairs(a, b));
+    let (first, second) = merge(merge(top[0], top[1]), merge(top[2], top[3]));
+    if first.is_nan() {
+        (Real::NAN, Real::NAN)
+    } else {
+        (first, second)
+    }
+}
+
 /// The largest of `value(k)` for k in 0..n, non-negative values (0 for none), NaN if any is;
 /// four running maxima (value k goes into maximum k % 4), so that no step waits on the one
 /// before. The loop runs four values a turn, so that the four live in registers (with `k % 4`
@@ -420,7 +470,7 @@ fn largest_keeping_nan(n: usize, value: impl Fn(usize) -> Real) -> Real {
 
 #[cfg(test)]
 mod tests {
-    use super::{largest_keeping_nan, max_keeping_nan, BodyEnergy};
+    use super::{largest_keeping_nan, max_keeping_nan, two_largest_keeping_nan, BodyEnergy};
     use crate::math::Real;
 
     /// Regression (session 4): the running maxima went through `f64::max`, which drops a NaN,
@@ -453,5 +503,49 @@ mod tests {
         assert!((calm + blown).max_speed.is_nan());
         assert!((blown + calm).max_speed.is_nan());
         assert_eq!((calm + blown).max_displacement_squared, 1.0);
+    }
+
+    /// The two largest of every prefix of a list (ties included) against a sort; a NaN
+    /// anywhere makes both NaN; the sum of two chunks' pairs is the pair of the union.
+    #[test]
+    fn two_largest_against_a_sort() {
+        let values = [3.0, 7.0, 1.0, 7.0, 5.0, 6.5, 0.0, 1.0, 4.0, 9.0, 2.0];
+        for n in 0..=values.len() {
+            let mut sorted: Vec<Real> = values[..n].to_vec();
+            sorted.sort_by(|a, b| b.partial_cmp(a).unwrap());
+            let expected = (
+                sorted.first().copied().unwrap_or(0.0),
+                sorted.get(1).copied().unwrap_or(0.0),
+            );
+            assert_eq!(
+                two_largest_keeping_nan(n, |k| values[k]),
+                expected,
+                "first {n}"
+            );
+            for cut in 0..=n {
+                let pair = |r: std::ops::Range<usize>| {
+                    let (a, b) = two_largest_keeping_nan(r.len(), |k| values[r.start + k]);
+                    BodyEnergy {
+                        max_displacement_squared: a,
+                        second_displacement_squared: b,
+                        ..BodyEnergy::default()
+                    }
+                };
+                let sum = pair(0..cut) + pair(cut..n);
+                assert_eq!(
+                    (
+                        sum.max_displacement_squared,
+                        sum.second_displacement_squared
+                    ),
+                    expected,
+                    "first {n} cut at {cut}"
+                );
+            }
+        }
+        for at in 0..9 {
+            let value = |k: usize| if k == at { Real::NAN } else { k as Real };
+            let (a, b) = two_largest_keeping_nan(9, value);
+            assert!(a.is_nan() && b.is_nan(), "NaN at {at}");
+        }
     }
 }
