@@ -36,11 +36,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let start = std::time::Instant::now();
     cpu.step(steps)?;
     let seconds = start.elapsed().as_secs_f64();
+    let stages = cpu.with_state(|_, p| p.stage_times)?;
     cpu.download(&mut state)?;
     println!(
-        "{steps} steps: {:.1} ns per particle-step, state hash {:016x}",
+        "{steps} steps: {:.1} ns per particle-step, state hash {:016x}; us per step: neighbours \
+         {:.1}, forces and bodies {:.1}, second pass {:.1}, walls {:.1}",
         seconds / steps as f64 / state.particles.pebbles.len() as f64 * 1e9,
-        state.state_hash()
+        state.state_hash(),
+        stages.neighbours / steps as f64 * 1e6,
+        stages.forces_and_bodies / steps as f64 * 1e6,
+        stages.deferred_bodies / steps as f64 * 1e6,
+        stages.walls / steps as f64 * 1e6,
     );
     Ok(())
 }

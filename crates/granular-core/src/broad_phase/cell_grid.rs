@@ -1,7 +1,7 @@
 //! The cell grid and the neighbour-list rebuild.
 
 use crate::body::PebbleSet;
-use crate::contact::store::{match_rows, ContactStore, PairSlot, WallSlot};
+use crate::contact::store::{ContactStore, PairList, PairSlot, WallSlot};
 use crate::contact::DeferredWork;
 use crate::math::{Real, Vec2};
 use crate::narrow_phase::element_distance;
@@ -72,6 +72,43 @@ pub fn needs_rebuild_after_step(
     !(max_pebble + second <= store.skin && max_pebble + max_wall <= store.skin)
 }
 
+/// One parallel piece of a rebuild: the row lengths of a run of pebbles and their slots (and,
+/// for the pairs, the slots' pending work).
+struct RowChunk<T> {
+    counts: Vec<u32>,
+    slots: Vec<T>,
+    extra: Vec<DeferredWork>,
+}
+
+impl<T> RowChunk<T> {
+    fn with_capacity(rows: usize, slots: usize) -> Self {
+        RowChunk {
+            counts: Vec::with_capacity(rows),
+            slots: Vec::with_capacity(slots),
+            extra: Vec::new(),
+        }
+    }
+}
+
+/// The pieces in order as compressed rows: row starts, slots, pending work.
+fn concatenate<T: Copy>(chunks: Vec<RowChunk<T>>) -> (Vec<u32>, Vec<T>, Vec<DeferredWork>) {
+    let rows: usize = chunks.iter().map(|c| c.counts.len()).sum();
+    let n_slots: usize = chunks.iter().map(|c| c.slots.len()).sum();
+    let n_extra: usize = chunks.iter().map(|c| c.extra.len()).sum();
+    let mut start = Vec::with_capacity(rows + 1);
+    let mut slots = Vec::with_capacity(n_slots);
+    let mut extra = Vec::with_capacity(n_extra);
+    start.push(0u32);
+    for c in &chunks {
+        for &count in &c.counts {
+            start.push(start[start.len() - 1] + count);
+        }
+        slots.extend_from_slice(&c.slots);
+        extra.extend_from_slice(&c.extra);
+    }
+    (start, slots, extra)
+}
+
 /// Rebuilds the neighbour lists, carrying the contact histories over.
 pub fn rebuild(store: &mut ContactStore, pebbles: &PebbleSet, walls: &WallSet) {
     let n = pebbles.len();
@@ -126,39 +163,48 @@ pub fn rebuild(store: &mut ContactStore, pebbles: &PebbleSet, walls: &WallSet) {
         fill[c as usize] += 1;
     }
 
+    // Rows of pebble chunks, built in parallel, each slot with its history carried over from
+    // the old list (a merge of the old and the new row, both ascending in the partner), and
+    // concatenated in order.
     let old_pairs = &store.pairs;
-    // Rows of pebble chunks, built in parallel and concatenated in order.
+    let carry_deferred = !old_pairs.deferred.is_empty();
     let pos = &pebbles.pos;
     let radius = &pebbles.radius;
     let body = &pebbles.body;
-    let chunks: Vec<(Vec<u32>, Vec<u32>)> = (0..n.div_ceil(ROW_CHUNK))
+    let pair_chunks: Vec<RowChunk<PairSlot>> = (0..n.div_ceil(ROW_CHUNK))
         .into_par_iter()
         .map(|c| {
-            let mut counts = Vec::with_capacity(ROW_CHUNK);
-            let mut others = Vec::with_capacity(ROW_CHUNK * 4);
+            let mut out = RowChunk::with_capacity(ROW_CHUNK, ROW_CHUNK * 4);
+            let mut deferred = Vec::with_capacity(if carry_deferred { ROW_CHUNK * 4 } else { 0 });
             let mut row = Vec::with_capacity(16);
             for i in c * ROW_CHUNK..((c + 1) * ROW_CHUNK).min(n) {
                 row.clear();
-                let (cx, cy) = cell_of(&pos[i]);
+                let (p_i, r_i, body_i) = (pos[i], radius[i], body[i]);
+                let (cx, cy) = cell_of(&p_i);
                 for gy in cy.saturating_sub(1)..(cy + 2).min(ny) {
                     for gx in cx.saturating_sub(1)..(cx + 2).min(nx) {
                         let g = gy * nx + gx;
                         for &j in &sorted[cell_start[g] as usize..cell_start[g + 1] as usize] {
                             let j = j as usize;
-                            if j <= i || body[j] == body[i] {
+                            if j <= i || body[j] == body_i {
                                 continue;
                             }
-                            let reach = radius[i] + radius[j] + skin;
-                            if (pos[j] - pos[i]).norm_squared() < reach * reach {
+                            let reach = r_i + radius[j] + skin;
+                            if (pos[j] - p_i).norm_squared() < reach * reach {
                                 row.push(j as u32);
                             }
                         }
                     }
                 }
+                let old_row = if i + 1 < old_pairs.start.len() {
+                    old_pairs.row(i)
+                } else {
+                    0..0
+                };
                 // Keep pairs whose last step's work is still to be settled (they touched in the
                 // last step and may have moved apart by more than the skin since).
-                if i + 1 < old_pairs.start.len() && !old_pairs.deferred.is_empty() {
-                    for s in old_pairs.row(i) {
+                if carry_deferred {
+                    for s in old_row.clone() {
                         if old_pairs.deferred[s].active {
                             row.push(old_pairs.slots[s].other);
                         }
@@ -166,98 +212,82 @@ pub fn rebuild(store: &mut ContactStore, pebbles: &PebbleSet, walls: &WallSet) {
                 }
                 row.sort_unstable();
                 row.dedup();
-                counts.push(row.len() as u32);
-                others.extend_from_slice(&row);
+                out.counts.push(row.len() as u32);
+                let mut a = old_row.start;
+                for &j in &row {
+                    while a < old_row.end && old_pairs.slots[a].other < j {
+                        a += 1;
+                    }
+                    let old = (a < old_row.end && old_pairs.slots[a].other == j).then_some(a);
+                    out.slots.push(PairSlot {
+                        other: j,
+                        owner: i as u32,
+                        history: old.map_or_else(Default::default, |a| old_pairs.slots[a].history),
+                        ..Default::default()
+                    });
+                    if carry_deferred {
+                        // The pending work (energy tracking) moves with the history.
+                        deferred.push(old.map_or_else(Default::default, |a| old_pairs.deferred[a]));
+                    }
+                }
             }
-            (counts, others)
+            out.extra = deferred;
+            out
         })
         .collect();
-    let mut start = Vec::with_capacity(n + 1);
-    start.push(0u32);
-    let mut slots: Vec<PairSlot> = Vec::with_capacity(chunks.iter().map(|c| c.1.len()).sum());
-    for (c, (counts, others)) in chunks.iter().enumerate() {
-        let mut partners = others.iter();
-        for (k, &count) in counts.iter().enumerate() {
-            start.push(start.last().unwrap() + count);
-            let owner = (c * ROW_CHUNK + k) as u32;
-            slots.extend(partners.by_ref().take(count as usize).map(|&j| PairSlot {
-                other: j,
-                owner,
-                ..Default::default()
-            }));
-        }
-    }
-    let old = std::mem::take(&mut store.pairs);
-    // The pending work (energy tracking) moves with the history.
-    let mut deferred = if old.deferred.is_empty() {
-        Vec::new()
-    } else {
-        vec![DeferredWork::default(); slots.len()]
+    let (start, slots, deferred) = concatenate(pair_chunks);
+    store.pairs = PairList {
+        start,
+        slots,
+        deferred: if carry_deferred { deferred } else { Vec::new() },
+        ..PairList::default()
     };
-    let keys: Vec<u32> = slots.iter().map(|s| s.other).collect();
-    match_rows(
-        &old.start,
-        |a| old.slots[a].other,
-        &start,
-        |b| keys[b],
-        |a, b| {
-            slots[b].history = old.slots[a].history;
-            if !deferred.is_empty() {
-                deferred[b] = old.deferred[a];
-            }
-        },
-    );
-    store.pairs.start = start;
-    store.pairs.slots = slots;
-    store.pairs.deferred = deferred;
     store.pairs.build_lower(n);
 
-    // Wall candidates: elements within r + skin of the pebble (either side).
+    // Wall candidates: elements within r + skin of the pebble (either side), or still owing
+    // last step's work; histories carried over as for the pairs.
     let elements = &walls.elements;
-    let rows: Vec<Vec<u32>> = (0..n)
+    let old_walls = &store.walls;
+    let wall_chunks: Vec<RowChunk<WallSlot>> = (0..n.div_ceil(ROW_CHUNK))
         .into_par_iter()
-        .with_min_len(ROW_CHUNK)
-        .map(|i| {
-            let old = &store.walls;
-            let pending = |e: usize| {
-                i + 1 < old.start.len()
-                    && old
-                        .row(i)
-                        .any(|s| old.slots[s].element as usize == e && old.slots[s].deferred.active)
-            };
-            (0..elements.len())
-                .filter(|&e| {
-                    element_distance(&elements[e], pos[i]) < radius[i] + skin || pending(e)
-                })
-                .map(|e| e as u32)
-                .collect()
+        .map(|c| {
+            let mut out = RowChunk::with_capacity(ROW_CHUNK, ROW_CHUNK);
+            for i in c * ROW_CHUNK..((c + 1) * ROW_CHUNK).min(n) {
+                let old_row = if i + 1 < old_walls.start.len() {
+                    old_walls.row(i)
+                } else {
+                    0..0
+                };
+                let old_slot = |e: usize| {
+                    old_row
+                        .clone()
+                        .find(|&s| old_walls.slots[s].element as usize == e)
+                };
+                let before = out.slots.len();
+                for e in 0..elements.len() {
+                    let old = old_slot(e);
+                    let pending = old.is_some_and(|s| old_walls.slots[s].deferred.active);
+                    if element_distance(&elements[e], pos[i]) < radius[i] + skin || pending {
+                        let mut slot = WallSlot {
+                            element: e as u32,
+                            owner: i as u32,
+                            ..Default::default()
+                        };
+                        if let Some(s) = old {
+                            let from = &old_walls.slots[s];
+                            slot.history = from.history;
+                            slot.deferred = from.deferred;
+                            slot.normal = from.normal;
+                        }
+                        out.slots.push(slot);
+                    }
+                }
+                out.counts.push((out.slots.len() - before) as u32);
+            }
+            out
         })
         .collect();
-    let mut wstart = Vec::with_capacity(n + 1);
-    wstart.push(0u32);
-    let mut wslots = Vec::new();
-    for (i, row) in rows.iter().enumerate() {
-        wslots.extend(row.iter().map(|&e| WallSlot {
-            element: e,
-            owner: i as u32,
-            ..Default::default()
-        }));
-        wstart.push(wslots.len() as u32);
-    }
-    let old = std::mem::take(&mut store.walls);
-    let new_keys: Vec<u32> = wslots.iter().map(|s| s.element).collect();
-    match_rows(
-        &old.start,
-        |a| old.slots[a].element,
-        &wstart,
-        |s| new_keys[s],
-        |a, s| {
-            let (from, to) = (&old.slots[a], &mut wslots[s]);
-            to.history = from.history;
-            to.deferred = from.deferred;
-            to.normal = from.normal;
-        },
-    );
+    let (wstart, wslots, _) = concatenate(wall_chunks);
     store.walls.start = wstart;
     store.walls.slots = wslots;
 

@@ -158,33 +158,6 @@ impl WallContactList {
     }
 }
 
-/// Calls `found(a, b)` for every slot `b` of the `new` rows whose key is in the same row of the
-/// `old` rows, at slot `a` (both sorted by key within each row).
-pub(crate) fn match_rows(
-    old_start: &[u32],
-    old_key: impl Fn(usize) -> u32,
-    new_start: &[u32],
-    new_key: impl Fn(usize) -> u32,
-    mut found: impl FnMut(usize, usize),
-) {
-    let rows = new_start
-        .len()
-        .saturating_sub(1)
-        .min(old_start.len().saturating_sub(1));
-    for i in 0..rows {
-        let (mut a, a_end) = (old_start[i] as usize, old_start[i + 1] as usize);
-        for s in new_start[i] as usize..new_start[i + 1] as usize {
-            let k = new_key(s);
-            while a < a_end && old_key(a) < k {
-                a += 1;
-            }
-            if a < a_end && old_key(a) == k {
-                found(a, s);
-            }
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::{PairList, PairSlot};
