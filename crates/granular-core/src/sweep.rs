@@ -517,9 +517,11 @@ struct StripPlan {
 }
 
 /// The trades of each strip (`strip_starts`: first chunk of each strip, then the chunk count),
-/// from the pair list's `reach`: chunk c of strip s (first pebble p0) may be referred to by a
-/// row before the strip iff `reach[p0] >= first pebble of c`; such a chunk is a head chunk if
-/// no row before the previous strip reaches it (else it is left for the second pass).
+/// from the pair list's `reach`: chunk c of strip s (first pebble p0) is taken to be referred
+/// to by a row before the strip if `reach[p0] >= first pebble of c` (a superset: `reach` is a
+/// running maximum, so one long pair makes every later chunk look reached, which costs only
+/// work); such a chunk is a head chunk if no row before the previous strip reaches it (else it
+/// is left for the second pass).
 fn plan_trades(strip_starts: &[usize], pebble_of_chunk: &[usize], reach: &[u32]) -> Vec<StripPlan> {
     let n_strips = strip_starts.len() - 1;
     let mut plans = vec![StripPlan::default(); n_strips];

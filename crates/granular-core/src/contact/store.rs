@@ -132,9 +132,14 @@ impl PairList {
         self.build_reach();
     }
 
-    /// Rebuilds [`PairList::reach`] from the rows.
+    /// Rebuilds [`PairList::reach`] from the rows (none for a list never built, so that such a
+    /// list equals itself after a checkpoint round trip).
     pub fn build_reach(&mut self) {
-        let n = self.start.len().saturating_sub(1);
+        if self.start.is_empty() {
+            self.reach = Vec::new();
+            return;
+        }
+        let n = self.start.len() - 1;
         let mut reach = Vec::with_capacity(n + 1);
         reach.push(0u32);
         for i in 0..n {
@@ -187,6 +192,9 @@ mod tests {
     fn reach_is_the_largest_partner_of_the_rows_before() {
         let pairs = list(&[&[2, 5], &[], &[3], &[4, 7], &[], &[6], &[], &[]]);
         assert_eq!(pairs.reach, vec![0, 5, 5, 5, 7, 7, 7, 7, 7]);
+        let mut never_built = PairList::default();
+        never_built.build_reach();
+        assert_eq!(never_built, PairList::default());
         let n = 8;
         for p0 in 0..n {
             for pa in p0..n {
