@@ -177,8 +177,13 @@ pub(crate) fn forces_and_bodies(
     let pairs = &mut store.pairs;
     let (pair_start, wall_start) = (&pairs.start, &store.walls.start);
     let strip_starts = balanced_strips(&pebble_of_chunk, pair_start, wall_start, n_strips);
-    let strip_chunk = |s: usize| strip_starts[s];
-    let (lower_start, lower_slot, reach) = (&pairs.lower_start, &pairs.lower_slot, &pairs.reach);
+    let (lower_start, lower_slot) = (&pairs.lower_start, &pairs.lower_slot);
+    // The reach only where it belongs to this list (empty otherwise: the exact test then).
+    let reach: &[u32] = if pairs.reach.len() == lower_start.len() {
+        &pairs.reach
+    } else {
+        &[]
+    };
     let forces = ForceStage::new(
         PebbleView {
             pos: &p.pos,
@@ -231,7 +236,7 @@ pub(crate) fn forces_and_bodies(
 
     // Cut every written array into strips.
     let strip_ends = |of: &dyn Fn(usize) -> usize| -> Vec<usize> {
-        (1..=n_strips).map(|s| of(strip_chunk(s))).collect()
+        (1..=n_strips).map(|s| of(strip_starts[s])).collect()
     };
     let pebble_ends = strip_ends(&|c| pebble_of_chunk[c]);
     let body_ends = strip_ends(&|c| (c * BODY_CHUNK).min(n_bodies));
@@ -241,7 +246,7 @@ pub(crate) fn forces_and_bodies(
     let none = vec![0; n_strips];
     // The strips trade rows only where they run at once, one per thread (else one might wait
     // for another queued behind it on its own thread), and with the pair list's reach.
-    let trading = strips_run_at_once(n_strips) && reach.len() == lower_start.len();
+    let trading = strips_run_at_once(n_strips) && !reach.is_empty();
     let plans = if trading {
         plan_trades(&strip_starts, &pebble_of_chunk, reach)
     } else {
@@ -266,7 +271,7 @@ pub(crate) fn forces_and_bodies(
         let mut torque = split_at_ends(&mut b.torque, &body_ends).into_iter();
         (0..n_strips)
             .map(|s| Strip {
-                chunks: strip_chunk(s)..strip_chunk(s + 1),
+                chunks: strip_starts[s]..strip_starts[s + 1],
                 receive: (!plans[s].head.is_empty()).then(|| &handoffs[s]),
                 publish: plans
                     .get(s + 1)
@@ -684,10 +689,8 @@ fn run_strip(
         // same result). Without `reach`, exactly, from each pebble's lowest lower slot.
         s0 > 0
             && match bodies.reach.get(p0) {
-                Some(&reach) if bodies.reach.len() == bodies.lower_start.len() => {
-                    reach as usize >= pa
-                }
-                _ => {
+                Some(&reach) => reach as usize >= pa,
+                None => {
                     let (lower_start, lower_slot) = (bodies.lower_start, bodies.lower_slot);
                     (pa..pb).any(|q| {
                         lower_start[q] < lower_start[q + 1]

@@ -110,7 +110,8 @@ pub(crate) struct BodyStage<'a> {
     pub lower_start: &'a [u32],
     /// Slots of the lower incidence.
     pub lower_slot: &'a [u32],
-    /// The pair list's [`crate::contact::store::PairList::reach`] (empty if not built).
+    /// The pair list's [`crate::contact::store::PairList::reach`] (empty if not built for
+    /// this list).
     pub reach: &'a [u32],
     /// Pebble offsets in the body frame; empty when every pebble sits at its body's centre.
     pub offsets: &'a [Vec2],
