@@ -18,6 +18,8 @@ pub struct CpuPipeline {
     next: NextKinematics,
     /// Use the scalar pair kernel (the batched kernel's reference) instead of the batched one.
     pub(crate) scalar_kernel: bool,
+    /// The neighbour-list rebuild's memory.
+    rebuild: broad_phase::RebuildScratch,
     /// Wall-clock seconds spent per stage since creation.
     pub stage_times: StageTimes,
 }
@@ -66,7 +68,12 @@ impl CpuPipeline {
         state.walls.update_world();
         state.contacts.skin = state.params.skin;
         if broad_phase::needs_rebuild(&state.contacts, &state.particles.pebbles, &state.walls) {
-            broad_phase::rebuild(&mut state.contacts, &state.particles.pebbles, &state.walls);
+            broad_phase::rebuild_with(
+                &mut state.contacts,
+                &state.particles.pebbles,
+                &state.walls,
+                &mut self.rebuild,
+            );
         }
         if state.dt == 0.0 {
             let critical = critical_time_step(
@@ -170,7 +177,12 @@ impl CpuPipeline {
         let times = &mut self.stage_times;
         if broad_phase::needs_rebuild_after_step(&state.contacts, &state.walls, second_displacement)
         {
-            broad_phase::rebuild(&mut state.contacts, &state.particles.pebbles, &state.walls);
+            broad_phase::rebuild_with(
+                &mut state.contacts,
+                &state.particles.pebbles,
+                &state.walls,
+                &mut self.rebuild,
+            );
         }
         lap(&mut times.neighbours);
         let kinetic_before = if params.track_energy && !state.energy.started {
@@ -205,8 +217,8 @@ impl CpuPipeline {
             &mut state.walls,
             &state.contacts,
             params.gravity,
-            state.time,
-            dt,
+            (state.time, dt),
+            params.track_energy,
         );
         lap(&mut times.walls);
 

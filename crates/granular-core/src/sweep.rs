@@ -82,7 +82,7 @@ struct Strip<'a> {
 
 /// Splits `slice` into consecutive pieces at the given end offsets (ascending, relative to the
 /// slice's start; the last one its length).
-fn split_at_ends<'a, T>(mut slice: &'a mut [T], ends: &[usize]) -> Vec<&'a mut [T]> {
+pub(crate) fn split_at_ends<'a, T>(mut slice: &'a mut [T], ends: &[usize]) -> Vec<&'a mut [T]> {
     let mut out = Vec::with_capacity(ends.len());
     let mut offset = 0;
     for &end in ends {

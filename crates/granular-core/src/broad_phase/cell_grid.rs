@@ -5,6 +5,7 @@ use crate::contact::store::{ContactStore, PairList, PairSlot, WallSlot};
 use crate::contact::DeferredWork;
 use crate::math::{Real, Vec2};
 use crate::narrow_phase::element_distance;
+use crate::sweep::split_at_ends;
 use crate::wall::WallSet;
 use rayon::prelude::*;
 
@@ -72,45 +73,63 @@ pub fn needs_rebuild_after_step(
     !(max_pebble + second <= store.skin && max_pebble + max_wall <= store.skin)
 }
 
-/// One parallel piece of a rebuild: the row lengths of a run of pebbles and their slots (and,
-/// for the pairs, the slots' pending work).
-struct RowChunk<T> {
-    counts: Vec<u32>,
-    slots: Vec<T>,
-    extra: Vec<DeferredWork>,
+/// Memory that a rebuild reuses from the last one (the pipeline keeps it between rebuilds): the
+/// grid's arrays, the pieces' rows, and the slot arrays of the list before the last, whose
+/// pages are already in memory (a fresh megabyte would be faulted in page by page, sequentially,
+/// at every rebuild).
+#[derive(Debug, Default)]
+pub struct RebuildScratch {
+    cells: Vec<u32>,
+    cell_start: Vec<u32>,
+    fill: Vec<u32>,
+    binned: Vec<Binned>,
+    pieces: Vec<RowPiece>,
+    pair_slots: Vec<PairSlot>,
+    deferred: Vec<DeferredWork>,
+    wall_slots: Vec<WallSlot>,
 }
 
-impl<T> RowChunk<T> {
-    fn with_capacity(rows: usize, slots: usize) -> Self {
-        RowChunk {
-            counts: Vec::with_capacity(rows),
-            slots: Vec::with_capacity(slots),
-            extra: Vec::new(),
-        }
-    }
+/// A pebble as the candidate search reads it, in cell order: a cell's neighbours lie in three
+/// runs of this array (one per row of cells), read in order, not scattered over the pebbles.
+#[derive(Debug, Clone, Copy, Default)]
+struct Binned {
+    pos: Vec2,
+    radius: Real,
+    index: u32,
+    body: u32,
 }
 
-/// The pieces in order as compressed rows: row starts, slots, pending work.
-fn concatenate<T: Copy>(chunks: Vec<RowChunk<T>>) -> (Vec<u32>, Vec<T>, Vec<DeferredWork>) {
-    let rows: usize = chunks.iter().map(|c| c.counts.len()).sum();
-    let n_slots: usize = chunks.iter().map(|c| c.slots.len()).sum();
-    let n_extra: usize = chunks.iter().map(|c| c.extra.len()).sum();
-    let mut start = Vec::with_capacity(rows + 1);
-    let mut slots = Vec::with_capacity(n_slots);
-    let mut extra = Vec::with_capacity(n_extra);
-    start.push(0u32);
-    for c in &chunks {
-        for &count in &c.counts {
-            start.push(start[start.len() - 1] + count);
-        }
-        slots.extend_from_slice(&c.slots);
-        extra.extend_from_slice(&c.extra);
-    }
-    (start, slots, extra)
+/// One parallel piece of a rebuild ([`ROW_CHUNK`] pebbles): each pebble's partners (ascending)
+/// and wall elements (ascending), as row lengths and entries.
+#[derive(Debug, Default)]
+struct RowPiece {
+    pair_counts: Vec<u32>,
+    partners: Vec<u32>,
+    wall_counts: Vec<u32>,
+    elements: Vec<u32>,
+    /// The search's buffer for one pebble.
+    candidates: Vec<u32>,
 }
 
-/// Rebuilds the neighbour lists, carrying the contact histories over.
+/// Rebuilds the neighbour lists, carrying the contact histories over (with memory of its own;
+/// see [`rebuild_with`]).
 pub fn rebuild(store: &mut ContactStore, pebbles: &PebbleSet, walls: &WallSet) {
+    rebuild_with(store, pebbles, walls, &mut RebuildScratch::default());
+}
+
+/// Rebuilds the neighbour lists, carrying the contact histories over, in `scratch`'s memory.
+///
+/// Two parallel passes over pieces of pebbles: the first finds each pebble's partners (j > i,
+/// another body, within the radii and the skin, or still owing last step's work) and wall
+/// elements; after the row starts are known, the second writes each piece's slots into its
+/// part of the new list, with the histories of the old one (a merge of the old and the new row,
+/// both ascending).
+pub fn rebuild_with(
+    store: &mut ContactStore,
+    pebbles: &PebbleSet,
+    walls: &WallSet,
+    scratch: &mut RebuildScratch,
+) {
     let n = pebbles.len();
     let skin = store.skin;
     let r_max = pebbles.radius.iter().copied().fold(0.0, Real::max);
@@ -140,160 +159,255 @@ pub fn rebuild(store: &mut ContactStore, pebbles: &PebbleSet, walls: &WallSet) {
         let cy = (((p.y - lo.y) / cell) as usize).min(ny - 1);
         (cx, cy)
     };
-    // Counting sort of pebbles by cell (stable: ascending pebble index within a cell).
-    let mut cell_start = vec![0u32; nx * ny + 1];
-    let cells: Vec<u32> = pebbles
-        .pos
-        .iter()
-        .map(|p| {
-            let (cx, cy) = cell_of(p);
-            (cy * nx + cx) as u32
-        })
-        .collect();
-    for &c in &cells {
+    // Counting sort of the pebbles by cell (stable: ascending pebble index within a cell), into
+    // the binned copies.
+    let RebuildScratch {
+        cells,
+        cell_start,
+        fill,
+        binned,
+        pieces,
+        pair_slots: spare_pairs,
+        deferred: spare_deferred,
+        wall_slots: spare_walls,
+    } = scratch;
+    cells.clear();
+    cells.par_extend(pebbles.pos.par_iter().with_min_len(2048).map(|p| {
+        let (cx, cy) = cell_of(p);
+        (cy * nx + cx) as u32
+    }));
+    cell_start.clear();
+    cell_start.resize(nx * ny + 1, 0);
+    for &c in cells.iter() {
         cell_start[c as usize + 1] += 1;
     }
     for c in 0..nx * ny {
         cell_start[c + 1] += cell_start[c];
     }
-    let mut fill = cell_start.clone();
-    let mut sorted = vec![0u32; n];
+    fill.clone_from(cell_start);
+    binned.clear();
+    binned.resize(n, Binned::default());
+    let (pos, radius, body) = (&pebbles.pos, &pebbles.radius, &pebbles.body);
     for (i, &c) in cells.iter().enumerate() {
-        sorted[fill[c as usize] as usize] = i as u32;
+        binned[fill[c as usize] as usize] = Binned {
+            pos: pos[i],
+            radius: radius[i],
+            index: i as u32,
+            body: body[i],
+        };
         fill[c as usize] += 1;
     }
 
-    // Rows of pebble chunks, built in parallel, each slot with its history carried over from
-    // the old list (a merge of the old and the new row, both ascending in the partner), and
-    // concatenated in order.
+    // First pass: each piece's rows.
     let old_pairs = &store.pairs;
+    let old_walls = &store.walls;
     let carry_deferred = !old_pairs.deferred.is_empty();
-    let pos = &pebbles.pos;
-    let radius = &pebbles.radius;
-    let body = &pebbles.body;
-    let pair_chunks: Vec<RowChunk<PairSlot>> = (0..n.div_ceil(ROW_CHUNK))
-        .into_par_iter()
-        .map(|c| {
-            let mut out = RowChunk::with_capacity(ROW_CHUNK, ROW_CHUNK * 4);
-            let mut deferred = Vec::with_capacity(if carry_deferred { ROW_CHUNK * 4 } else { 0 });
-            let mut row = Vec::with_capacity(16);
-            for i in c * ROW_CHUNK..((c + 1) * ROW_CHUNK).min(n) {
-                row.clear();
-                let (p_i, r_i, body_i) = (pos[i], radius[i], body[i]);
-                let (cx, cy) = cell_of(&p_i);
-                for gy in cy.saturating_sub(1)..(cy + 2).min(ny) {
-                    for gx in cx.saturating_sub(1)..(cx + 2).min(nx) {
-                        let g = gy * nx + gx;
-                        for &j in &sorted[cell_start[g] as usize..cell_start[g + 1] as usize] {
-                            let j = j as usize;
-                            if j <= i || body[j] == body_i {
-                                continue;
-                            }
-                            let reach = r_i + radius[j] + skin;
-                            if (pos[j] - p_i).norm_squared() < reach * reach {
-                                row.push(j as u32);
-                            }
-                        }
+    let elements = &walls.elements;
+    let (cells, cell_start, binned) = (&*cells, &*cell_start, &*binned);
+    pieces.resize_with(n.div_ceil(ROW_CHUNK), RowPiece::default);
+    pieces.par_iter_mut().enumerate().for_each(|(k, piece)| {
+        let RowPiece {
+            pair_counts,
+            partners,
+            wall_counts,
+            elements: piece_elements,
+            candidates,
+        } = piece;
+        pair_counts.clear();
+        partners.clear();
+        wall_counts.clear();
+        piece_elements.clear();
+        for i in k * ROW_CHUNK..((k + 1) * ROW_CHUNK).min(n) {
+            let (p_i, r_i, body_i) = (pos[i], radius[i], body[i]);
+            let c = cells[i] as usize;
+            let (cx, cy) = (c % nx, c / nx);
+            let (x0, x1) = (cx.saturating_sub(1), (cx + 1).min(nx - 1));
+            // Every candidate is written, the count advanced only for a partner (no branch
+            // on the test, which goes either way).
+            let runs = cy.saturating_sub(1)..(cy + 2).min(ny);
+            let most: usize = runs
+                .clone()
+                .map(|gy| (cell_start[gy * nx + x1 + 1] - cell_start[gy * nx + x0]) as usize)
+                .sum();
+            candidates.clear();
+            candidates.resize(most + 1, 0);
+            let mut found = 0;
+            for gy in runs {
+                let run = cell_start[gy * nx + x0] as usize..cell_start[gy * nx + x1 + 1] as usize;
+                for b in &binned[run] {
+                    let reach = r_i + b.radius + skin;
+                    let partner = b.index as usize > i
+                        && b.body != body_i
+                        && (b.pos - p_i).norm_squared() < reach * reach;
+                    candidates[found] = b.index;
+                    found += usize::from(partner);
+                }
+            }
+            candidates.truncate(found);
+            let old_row = if i + 1 < old_pairs.start.len() {
+                old_pairs.row(i)
+            } else {
+                0..0
+            };
+            // Keep pairs whose last step's work is still to be settled (they touched in the
+            // last step and may have moved apart by more than the skin since).
+            if carry_deferred {
+                for s in old_row {
+                    if old_pairs.deferred[s].active {
+                        candidates.push(old_pairs.slots[s].other);
                     }
                 }
+            }
+            candidates.sort_unstable();
+            candidates.dedup();
+            pair_counts.push(candidates.len() as u32);
+            partners.extend_from_slice(candidates);
+
+            // Wall elements within r + skin of the pebble (either side), or still owing last
+            // step's work.
+            let old_row = if i + 1 < old_walls.start.len() {
+                old_walls.row(i)
+            } else {
+                0..0
+            };
+            let before = piece_elements.len();
+            for (e, element) in elements.iter().enumerate() {
+                let pending = old_row.clone().any(|s| {
+                    let slot = &old_walls.slots[s];
+                    slot.element as usize == e && slot.deferred.active
+                });
+                if pending || element_distance(element, p_i) < r_i + skin {
+                    piece_elements.push(e as u32);
+                }
+            }
+            wall_counts.push((piece_elements.len() - before) as u32);
+        }
+    });
+
+    // Row starts, and each piece's share of the slots.
+    let row_starts = |count: &dyn Fn(&RowPiece) -> &[u32]| -> Vec<u32> {
+        let mut start = Vec::with_capacity(n + 1);
+        start.push(0u32);
+        for piece in pieces.iter() {
+            for &c in count(piece) {
+                start.push(start[start.len() - 1] + c);
+            }
+        }
+        start
+    };
+    let start = row_starts(&|p| &p.pair_counts);
+    let wall_start = row_starts(&|p| &p.wall_counts);
+    let piece_ends = |start: &[u32]| -> Vec<usize> {
+        (1..=pieces.len())
+            .map(|k| start[(k * ROW_CHUNK).min(n)] as usize)
+            .collect()
+    };
+    let (pair_ends, wall_ends) = (piece_ends(&start), piece_ends(&wall_start));
+
+    // Second pass: the slots, with the histories carried over, into the spares (cleared in
+    // parallel: a megabyte).
+    let mut slots: Vec<PairSlot> = reuse(spare_pairs, start[n] as usize);
+    let mut deferred: Vec<DeferredWork> = reuse(
+        spare_deferred,
+        if carry_deferred { start[n] as usize } else { 0 },
+    );
+    let mut wall_slots: Vec<WallSlot> = reuse(spare_walls, wall_start[n] as usize);
+    let no_deferred = vec![0; pieces.len()];
+    let work: Vec<_> = split_at_ends(&mut slots, &pair_ends)
+        .into_iter()
+        .zip(split_at_ends(
+            &mut deferred,
+            if carry_deferred {
+                &pair_ends
+            } else {
+                &no_deferred
+            },
+        ))
+        .zip(split_at_ends(&mut wall_slots, &wall_ends))
+        .collect();
+    let pieces = &*pieces;
+    work.into_par_iter()
+        .enumerate()
+        .for_each(|(k, ((slots, deferred), wall_slots))| {
+            let piece = &pieces[k];
+            let (mut next_pair, mut next_wall) = (0, 0);
+            for (row, i) in (k * ROW_CHUNK..((k + 1) * ROW_CHUNK).min(n)).enumerate() {
                 let old_row = if i + 1 < old_pairs.start.len() {
                     old_pairs.row(i)
                 } else {
                     0..0
                 };
-                // Keep pairs whose last step's work is still to be settled (they touched in the
-                // last step and may have moved apart by more than the skin since).
-                if carry_deferred {
-                    for s in old_row.clone() {
-                        if old_pairs.deferred[s].active {
-                            row.push(old_pairs.slots[s].other);
-                        }
-                    }
-                }
-                row.sort_unstable();
-                row.dedup();
-                out.counts.push(row.len() as u32);
+                let count = piece.pair_counts[row] as usize;
                 let mut a = old_row.start;
-                for &j in &row {
+                for _ in 0..count {
+                    let j = piece.partners[next_pair];
                     while a < old_row.end && old_pairs.slots[a].other < j {
                         a += 1;
                     }
                     let old = (a < old_row.end && old_pairs.slots[a].other == j).then_some(a);
-                    out.slots.push(PairSlot {
+                    slots[next_pair] = PairSlot {
                         other: j,
                         owner: i as u32,
                         history: old.map_or_else(Default::default, |a| old_pairs.slots[a].history),
                         ..Default::default()
-                    });
+                    };
                     if carry_deferred {
                         // The pending work (energy tracking) moves with the history.
-                        deferred.push(old.map_or_else(Default::default, |a| old_pairs.deferred[a]));
+                        deferred[next_pair] =
+                            old.map_or_else(Default::default, |a| old_pairs.deferred[a]);
                     }
+                    next_pair += 1;
                 }
-            }
-            out.extra = deferred;
-            out
-        })
-        .collect();
-    let (start, slots, deferred) = concatenate(pair_chunks);
-    store.pairs = PairList {
-        start,
-        slots,
-        deferred: if carry_deferred { deferred } else { Vec::new() },
-        ..PairList::default()
-    };
-    store.pairs.build_lower(n);
-
-    // Wall candidates: elements within r + skin of the pebble (either side), or still owing
-    // last step's work; histories carried over as for the pairs.
-    let elements = &walls.elements;
-    let old_walls = &store.walls;
-    let wall_chunks: Vec<RowChunk<WallSlot>> = (0..n.div_ceil(ROW_CHUNK))
-        .into_par_iter()
-        .map(|c| {
-            let mut out = RowChunk::with_capacity(ROW_CHUNK, ROW_CHUNK);
-            for i in c * ROW_CHUNK..((c + 1) * ROW_CHUNK).min(n) {
                 let old_row = if i + 1 < old_walls.start.len() {
                     old_walls.row(i)
                 } else {
                     0..0
                 };
-                let old_slot = |e: usize| {
-                    old_row
-                        .clone()
-                        .find(|&s| old_walls.slots[s].element as usize == e)
-                };
-                let before = out.slots.len();
-                for e in 0..elements.len() {
-                    let old = old_slot(e);
-                    let pending = old.is_some_and(|s| old_walls.slots[s].deferred.active);
-                    if element_distance(&elements[e], pos[i]) < radius[i] + skin || pending {
-                        let mut slot = WallSlot {
-                            element: e as u32,
-                            owner: i as u32,
-                            ..Default::default()
-                        };
-                        if let Some(s) = old {
-                            let from = &old_walls.slots[s];
-                            slot.history = from.history;
-                            slot.deferred = from.deferred;
-                            slot.normal = from.normal;
-                        }
-                        out.slots.push(slot);
+                for _ in 0..piece.wall_counts[row] {
+                    let e = piece.elements[next_wall];
+                    let mut slot = WallSlot {
+                        element: e,
+                        owner: i as u32,
+                        ..Default::default()
+                    };
+                    if let Some(s) = old_row.clone().find(|&s| old_walls.slots[s].element == e) {
+                        let from = &old_walls.slots[s];
+                        slot.history = from.history;
+                        slot.deferred = from.deferred;
+                        slot.normal = from.normal;
                     }
+                    wall_slots[next_wall] = slot;
+                    next_wall += 1;
                 }
-                out.counts.push((out.slots.len() - before) as u32);
             }
-            out
-        })
-        .collect();
-    let (wstart, wslots, _) = concatenate(wall_chunks);
-    store.walls.start = wstart;
-    store.walls.slots = wslots;
+        });
 
-    store.pos_at_build = pebbles.pos.clone();
+    // The old list's slot arrays become the spares of the next rebuild.
+    let old = std::mem::replace(
+        &mut store.pairs,
+        PairList {
+            start,
+            slots,
+            deferred,
+            ..PairList::default()
+        },
+    );
+    (*spare_pairs, *spare_deferred) = (old.slots, old.deferred);
+    store.pairs.build_lower(n);
+    store.walls.start = wall_start;
+    *spare_walls = std::mem::replace(&mut store.walls.slots, wall_slots);
+
+    store.pos_at_build.clone_from(&pebbles.pos);
     store.max_displacement = 0.0;
     store.wall_pose_at_build = walls.bodies.iter().map(|b| (b.pos, b.angle)).collect();
     store.rebuilds += 1;
     store.stale = false;
+}
+
+/// `spare`'s memory as a vector of `len` default values, written in parallel.
+fn reuse<T: Default + Clone + Send + Sync>(spare: &mut Vec<T>, len: usize) -> Vec<T> {
+    let mut v = std::mem::take(spare);
+    v.clear();
+    v.par_extend(rayon::iter::repeat_n(T::default(), len));
+    v
 }

@@ -3,4 +3,6 @@
 
 pub mod cell_grid;
 
-pub use cell_grid::{needs_rebuild, needs_rebuild_after_step, rebuild};
+pub use cell_grid::{
+    needs_rebuild, needs_rebuild_after_step, rebuild, rebuild_with, RebuildScratch,
+};

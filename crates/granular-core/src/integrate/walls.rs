@@ -20,13 +20,14 @@ fn servo_velocity(servo: &Servo, force_along_axis: Real, stiffness: Real, dt: Re
     servo.direction * speed.clamp(-servo.max_speed, servo.max_speed)
 }
 
-/// Accumulates the loads, moves the wall bodies from t to t + dt and returns the boundary work.
+/// Accumulates the loads, moves the wall bodies from t to t + dt and returns the boundary work
+/// (with `track_energy`; else zeros, and the pass over the slots that would find it is saved).
 pub fn wall_stage(
     walls: &mut WallSet,
     store: &ContactStore,
     gravity: Vec2,
-    time: Real,
-    dt: Real,
+    (time, dt): (Real, Real),
+    track_energy: bool,
 ) -> WallEnergy {
     for p in &mut walls.parts {
         p.force = Vec2::zeros();
@@ -79,7 +80,12 @@ pub fn wall_stage(
     }
     // Boundary work with the mid-step wall velocity at each contact point.
     let mut work: WallEnergy = vec![[0.0; 2]; walls.bodies.len()];
-    for slot in &store.walls.slots {
+    let work_slots = if track_energy {
+        &store.walls.slots[..]
+    } else {
+        &[]
+    };
+    for slot in work_slots {
         if slot.normal_stiffness == 0.0 {
             continue;
         }
