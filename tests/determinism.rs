@@ -131,6 +131,51 @@ fn checkpoint_restart_equals_an_uninterrupted_run() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// Regression (session 8's review): the first step of each `step` call decided on a rebuild
+/// from twice the largest displacement (the second largest was not known yet), a resumed run
+/// from the loaded maximum, so the rebuild schedule - not the results - depended on how the
+/// steps were split into calls. Now the same rebuilds at the same steps, however split and
+/// through a checkpoint.
+#[test]
+fn the_rebuild_schedule_does_not_depend_on_how_the_steps_are_split() {
+    let state = mixed_bed();
+    let straight = run_cpu(&state, 2, 1_500);
+    assert!(
+        straight.contacts.rebuilds > 5,
+        "{} rebuilds",
+        straight.contacts.rebuilds
+    );
+    let mut cpu = CpuBackend::new(2).unwrap();
+    cpu.upload(&state).unwrap();
+    let mut taken = 0;
+    for (k, n) in [1u64, 7, 1, 50, 3, 200, 1, 1, 90]
+        .iter()
+        .cycle()
+        .enumerate()
+    {
+        let n = (*n).min(1_500 - taken);
+        if n == 0 {
+            break;
+        }
+        if k == 5 {
+            // Through a checkpoint.
+            let mut mid = state.clone();
+            cpu.download(&mut mid).unwrap();
+            let loaded = checkpoint::from_bytes(&checkpoint::to_bytes(&mid).unwrap()).unwrap();
+            cpu = CpuBackend::new(1).unwrap();
+            cpu.upload(&loaded).unwrap();
+        }
+        cpu.step(n).unwrap();
+        taken += n;
+    }
+    let mut split = state.clone();
+    cpu.download(&mut split).unwrap();
+    assert_eq!(split.contacts.rebuilds, straight.contacts.rebuilds);
+    assert_eq!(split.contacts.pos_at_build, straight.contacts.pos_at_build);
+    assert_eq!(split.contacts.pairs, straight.contacts.pairs);
+    assert_eq!(split.state_hash(), straight.state_hash());
+}
+
 #[test]
 fn a_corrupt_checkpoint_is_an_error_not_a_panic() {
     let err = checkpoint::from_bytes(b"GRNCKPT3garbage")

@@ -128,8 +128,13 @@ impl CpuPipeline {
             .offset
             .iter()
             .all(|o| o.x == 0.0 && o.y == 0.0);
-        // The second largest pebble displacement, known after the first step of the call.
-        let mut second_displacement = None;
+        // The two largest pebble displacements as the last step left them (found from the
+        // positions: the state may have been saved and loaded, or changed, since), so that the
+        // first step decides on a rebuild as it would have in one uninterrupted run.
+        let (largest, second) =
+            broad_phase::pebble_displacements(&state.contacts, &state.particles.pebbles);
+        state.contacts.max_displacement = largest;
+        let mut second_displacement = Some(second);
         for _ in 0..n {
             second_displacement = Some(self.single_step(
                 state,

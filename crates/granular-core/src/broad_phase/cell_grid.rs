@@ -3,6 +3,7 @@
 use crate::body::PebbleSet;
 use crate::contact::store::{ContactStore, PairList, PairSlot, WallSlot};
 use crate::contact::DeferredWork;
+use crate::integrate::bodies::two_largest_keeping_nan;
 use crate::math::{Real, Vec2};
 use crate::narrow_phase::element_distance;
 use crate::sweep::split_at_ends;
@@ -13,23 +14,31 @@ use rayon::prelude::*;
 const ROW_CHUNK: usize = 512;
 
 /// Whether a pebble or a wall may have moved far enough for a pair to come into contact that is
-/// not in the list: 2 max|dx_pebble| > skin, or max|dx_pebble| + max|dx_wall| > skin.
+/// not in the list: the two largest pebble displacements together, or the largest and the
+/// wall's, more than the skin (the test [`needs_rebuild_after_step`] makes, from the pebbles'
+/// positions instead of the last step's maxima).
 pub fn needs_rebuild(store: &ContactStore, pebbles: &PebbleSet, walls: &WallSet) -> bool {
     if store.stale || store.pos_at_build.len() != pebbles.len() {
         return true;
     }
-    let max_pebble = pebbles
-        .pos
-        .par_iter()
-        .zip(store.pos_at_build.par_iter())
-        .with_min_len(4096)
-        .map(|(p, q)| (p - q).norm_squared())
-        .reduce(|| 0.0, Real::max)
-        .sqrt();
+    let (max_pebble, second) = pebble_displacements(store, pebbles);
     let Some(max_wall) = max_wall_displacement(store, walls) else {
         return true;
     };
-    2.0 * max_pebble > store.skin || max_pebble + max_wall > store.skin
+    // Written so that a NaN asks for a rebuild.
+    !(max_pebble + second <= store.skin && max_pebble + max_wall <= store.skin)
+}
+
+/// The largest and the second largest pebble displacement since the list was built [m] (NaN
+/// if one is), bitwise what the body stage finds after a step; zeros for a list never built.
+pub fn pebble_displacements(store: &ContactStore, pebbles: &PebbleSet) -> (Real, Real) {
+    let (pos, built) = (&pebbles.pos, &store.pos_at_build);
+    if built.len() != pos.len() {
+        return (0.0, 0.0);
+    }
+    let (first, second) =
+        two_largest_keeping_nan(pos.len(), |k| (pos[k] - built[k]).norm_squared());
+    (first.sqrt(), second.sqrt())
 }
 
 fn max_wall_displacement(store: &ContactStore, walls: &WallSet) -> Option<Real> {

@@ -4,5 +4,6 @@
 pub mod cell_grid;
 
 pub use cell_grid::{
-    needs_rebuild, needs_rebuild_after_step, rebuild, rebuild_with, RebuildScratch,
+    needs_rebuild, needs_rebuild_after_step, pebble_displacements, rebuild, rebuild_with,
+    RebuildScratch,
 };

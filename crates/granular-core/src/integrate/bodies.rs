@@ -423,7 +423,7 @@ fn second_of_two_pairs(a: (Real, Real), b: (Real, Real)) -> Real {
 /// The largest and the second largest of `value(k)` for k in 0..n (non-negative values, 0 for
 /// none; NaN in both if any is NaN): four running pairs (value k into pair k % 4), merged.
 #[inline(always)]
-fn two_largest_keeping_nan(n: usize, value: impl Fn(usize) -> Real) -> (Real, Real) {
+pub(crate) fn two_largest_keeping_nan(n: usize, value: impl Fn(usize) -> Real) -> (Real, Real) {
     let mut top = [(0.0, 0.0); 4];
     // A value into its pair: the new second is the larger of the old second and the smaller of
     // the old top and the value (no branch); a NaN sticks in the top.
