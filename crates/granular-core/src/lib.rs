@@ -46,6 +46,7 @@ pub mod narrow_phase;
 pub mod pipeline;
 pub mod presets;
 pub mod removal;
+mod slices;
 pub mod state;
 mod sweep;
 pub mod wall;

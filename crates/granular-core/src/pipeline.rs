@@ -62,19 +62,31 @@ impl CpuPipeline {
     /// Prepares a state for stepping: validates parameters, places the walls and pebbles,
     /// sets the time step and checks a fixed step against the critical estimate.
     pub fn prepare(&mut self, state: &mut State) -> Result<()> {
+        self.prepare_with_displacements(state).map(|_| ())
+    }
+
+    /// [`CpuPipeline::prepare`], returning the two largest pebble displacements since the
+    /// neighbour list was built (zeros after a rebuild here).
+    fn prepare_with_displacements(&mut self, state: &mut State) -> Result<(Real, Real)> {
         state.params.validate()?;
         state.materials.resolve()?;
         state.particles.update_pebble_kinematics();
         state.walls.update_world();
         state.contacts.skin = state.params.skin;
-        if broad_phase::needs_rebuild(&state.contacts, &state.particles.pebbles, &state.walls) {
-            broad_phase::rebuild_with(
-                &mut state.contacts,
-                &state.particles.pebbles,
-                &state.walls,
-                &mut self.rebuild,
-            );
-        }
+        let c = &state.contacts;
+        let displacements = match broad_phase::list_holds(c, &state.particles.pebbles, &state.walls)
+        {
+            Some(found) => found,
+            None => {
+                broad_phase::rebuild_with(
+                    &mut state.contacts,
+                    &state.particles.pebbles,
+                    &state.walls,
+                    &mut self.rebuild,
+                );
+                (0.0, 0.0)
+            }
+        };
         if state.dt == 0.0 {
             let critical = critical_time_step(
                 &state.particles,
@@ -107,12 +119,16 @@ impl CpuPipeline {
                 }
             };
         }
-        Ok(())
+        Ok(displacements)
     }
 
     /// Advances the state by `n` steps.
     pub fn step(&mut self, state: &mut State, n: u64) -> Result<StepReport> {
-        self.prepare(state)?;
+        // The two largest pebble displacements as the last step left them (found from the
+        // positions: the state may have been saved and loaded, or changed, since), so that the
+        // first step decides on a rebuild as it would have in one uninterrupted run.
+        let (largest, mut second_displacement) = self.prepare_with_displacements(state)?;
+        state.contacts.max_displacement = largest;
         // Found once for the steps of this call (nothing else changes the state meanwhile):
         // whether any body load is other than +0.0, and whether every pebble sits at its body's
         // centre.
@@ -128,20 +144,9 @@ impl CpuPipeline {
             .offset
             .iter()
             .all(|o| o.x == 0.0 && o.y == 0.0);
-        // The two largest pebble displacements as the last step left them (found from the
-        // positions: the state may have been saved and loaded, or changed, since), so that the
-        // first step decides on a rebuild as it would have in one uninterrupted run.
-        let (largest, second) =
-            broad_phase::pebble_displacements(&state.contacts, &state.particles.pebbles);
-        state.contacts.max_displacement = largest;
-        let mut second_displacement = Some(second);
         for _ in 0..n {
-            second_displacement = Some(self.single_step(
-                state,
-                applied_loads,
-                centred_pebbles,
-                second_displacement,
-            )?);
+            second_displacement =
+                self.single_step(state, applied_loads, centred_pebbles, second_displacement)?;
         }
         Ok(StepReport {
             steps: n,
@@ -152,13 +157,13 @@ impl CpuPipeline {
     }
 
     /// One step; `second_displacement`: the second largest pebble displacement since the last
-    /// rebuild, as of the last step (if known). Returns this step's.
+    /// rebuild, as of the last step. Returns this step's.
     fn single_step(
         &mut self,
         state: &mut State,
         applied_loads: bool,
         centred_pebbles: bool,
-        second_displacement: Option<Real>,
+        second_displacement: Real,
     ) -> Result<Real> {
         let params = state.params;
         if let TimeStep::Auto { safety } = params.time_step {

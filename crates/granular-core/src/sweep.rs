@@ -23,6 +23,7 @@ use crate::contact::{ContactStore, DeferredWork, MaterialTable};
 use crate::forces::{ChunkRows, ForceStage, PebbleAccum, PebbleView};
 use crate::integrate::{BodyChunk, BodyEnergy, BodyStage, HandedSlot};
 use crate::math::{Real, Vec2};
+use crate::slices::split_at_ends;
 use crate::state::BodyDamping;
 use crate::wall::WallSet;
 use rayon::prelude::*;
@@ -78,20 +79,6 @@ struct Strip<'a> {
     omega: &'a mut [Real],
     force: &'a mut [Vec2],
     torque: &'a mut [Real],
-}
-
-/// Splits `slice` into consecutive pieces at the given end offsets (ascending, relative to the
-/// slice's start; the last one its length).
-pub(crate) fn split_at_ends<'a, T>(mut slice: &'a mut [T], ends: &[usize]) -> Vec<&'a mut [T]> {
-    let mut out = Vec::with_capacity(ends.len());
-    let mut offset = 0;
-    for &end in ends {
-        let (head, tail) = slice.split_at_mut(end - offset);
-        out.push(head);
-        slice = tail;
-        offset = end;
-    }
-    out
 }
 
 /// The first chunk of each of `n_strips` strips (and the chunk count at the end), cut so that

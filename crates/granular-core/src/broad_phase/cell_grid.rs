@@ -6,7 +6,7 @@ use crate::contact::DeferredWork;
 use crate::integrate::bodies::two_largest_keeping_nan;
 use crate::math::{Real, Vec2};
 use crate::narrow_phase::element_distance;
-use crate::sweep::split_at_ends;
+use crate::slices::split_at_ends;
 use crate::wall::WallSet;
 use rayon::prelude::*;
 
@@ -18,27 +18,28 @@ const ROW_CHUNK: usize = 512;
 /// wall's, more than the skin (the test [`needs_rebuild_after_step`] makes, from the pebbles'
 /// positions instead of the last step's maxima).
 pub fn needs_rebuild(store: &ContactStore, pebbles: &PebbleSet, walls: &WallSet) -> bool {
-    if store.stale || store.pos_at_build.len() != pebbles.len() {
-        return true;
-    }
-    let (max_pebble, second) = pebble_displacements(store, pebbles);
-    let Some(max_wall) = max_wall_displacement(store, walls) else {
-        return true;
-    };
-    // Written so that a NaN asks for a rebuild.
-    !(max_pebble + second <= store.skin && max_pebble + max_wall <= store.skin)
+    list_holds(store, pebbles, walls).is_none()
 }
 
-/// The largest and the second largest pebble displacement since the list was built [m] (NaN
-/// if one is), bitwise what the body stage finds after a step; zeros for a list never built.
-pub fn pebble_displacements(store: &ContactStore, pebbles: &PebbleSet) -> (Real, Real) {
+/// [`needs_rebuild`]'s test, with what it found: the largest and the second largest pebble
+/// displacement since the list was built [m] where the list holds (bitwise what the body stage
+/// finds after a step), `None` where it must be rebuilt.
+pub fn list_holds(
+    store: &ContactStore,
+    pebbles: &PebbleSet,
+    walls: &WallSet,
+) -> Option<(Real, Real)> {
     let (pos, built) = (&pebbles.pos, &store.pos_at_build);
-    if built.len() != pos.len() {
-        return (0.0, 0.0);
+    if store.stale || built.len() != pos.len() {
+        return None;
     }
     let (first, second) =
         two_largest_keeping_nan(pos.len(), |k| (pos[k] - built[k]).norm_squared());
-    (first.sqrt(), second.sqrt())
+    let (max_pebble, second) = (first.sqrt(), second.sqrt());
+    let max_wall = max_wall_displacement(store, walls)?;
+    // Written so that a NaN asks for a rebuild.
+    (max_pebble + second <= store.skin && max_pebble + max_wall <= store.skin)
+        .then_some((max_pebble, second))
 }
 
 fn max_wall_displacement(store: &ContactStore, walls: &WallSet) -> Option<Real> {
@@ -61,14 +62,14 @@ fn max_wall_displacement(store: &ContactStore, walls: &WallSet) -> Option<Real> 
 
 /// [`needs_rebuild`] inside the step loop: the pebble displacement comes from the body
 /// integration of the last step (`store.max_displacement`) instead of a pass of its own, and
-/// with it the second largest (`second_pebble`, of another pebble, when known; else the
-/// largest again): a pair of pebbles can have closed by at most the two largest displacements
-/// together, so the list holds while they add up to no more than the skin (less often rebuilt
-/// than on twice the largest, where one pebble moves much more than the rest).
+/// with it the second largest (`second_pebble`, of another pebble): a pair of pebbles can have
+/// closed by at most the two largest displacements together, so the list holds while they add
+/// up to no more than the skin (less often rebuilt than on twice the largest, where one pebble
+/// moves much more than the rest).
 pub fn needs_rebuild_after_step(
     store: &ContactStore,
     walls: &WallSet,
-    second_pebble: Option<Real>,
+    second_pebble: Real,
 ) -> bool {
     if store.stale || !store.max_displacement.is_finite() {
         return true;
@@ -77,9 +78,8 @@ pub fn needs_rebuild_after_step(
         return true;
     };
     let max_pebble = store.max_displacement;
-    let second = second_pebble.unwrap_or(max_pebble);
     // Written so that a NaN asks for a rebuild.
-    !(max_pebble + second <= store.skin && max_pebble + max_wall <= store.skin)
+    !(max_pebble + second_pebble <= store.skin && max_pebble + max_wall <= store.skin)
 }
 
 /// Memory that a rebuild reuses from the last one (the pipeline keeps it between rebuilds): the
@@ -211,6 +211,21 @@ pub fn rebuild_with(
     let old_pairs = &store.pairs;
     let old_walls = &store.walls;
     let carry_deferred = !old_pairs.deferred.is_empty();
+    // Pebble i's rows in the old lists (none for a pebble they did not have).
+    let old_pair_row = |i: usize| {
+        if i + 1 < old_pairs.start.len() {
+            old_pairs.row(i)
+        } else {
+            0..0
+        }
+    };
+    let old_wall_row = |i: usize| {
+        if i + 1 < old_walls.start.len() {
+            old_walls.row(i)
+        } else {
+            0..0
+        }
+    };
     let elements = &walls.elements;
     let (cells, cell_start, binned) = (&*cells, &*cell_start, &*binned);
     pieces.resize_with(n.div_ceil(ROW_CHUNK), RowPiece::default);
@@ -253,11 +268,7 @@ pub fn rebuild_with(
                 }
             }
             candidates.truncate(found);
-            let old_row = if i + 1 < old_pairs.start.len() {
-                old_pairs.row(i)
-            } else {
-                0..0
-            };
+            let old_row = old_pair_row(i);
             // Keep pairs whose last step's work is still to be settled (they touched in the
             // last step and may have moved apart by more than the skin since).
             if carry_deferred {
@@ -274,11 +285,7 @@ pub fn rebuild_with(
 
             // Wall elements within r + skin of the pebble (either side), or still owing last
             // step's work.
-            let old_row = if i + 1 < old_walls.start.len() {
-                old_walls.row(i)
-            } else {
-                0..0
-            };
+            let old_row = old_wall_row(i);
             let before = piece_elements.len();
             for (e, element) in elements.iter().enumerate() {
                 let pending = old_row.clone().any(|s| {
@@ -341,11 +348,7 @@ pub fn rebuild_with(
             let piece = &pieces[k];
             let (mut next_pair, mut next_wall) = (0, 0);
             for (row, i) in (k * ROW_CHUNK..((k + 1) * ROW_CHUNK).min(n)).enumerate() {
-                let old_row = if i + 1 < old_pairs.start.len() {
-                    old_pairs.row(i)
-                } else {
-                    0..0
-                };
+                let old_row = old_pair_row(i);
                 let count = piece.pair_counts[row] as usize;
                 let mut a = old_row.start;
                 for _ in 0..count {
@@ -367,11 +370,7 @@ pub fn rebuild_with(
                     }
                     next_pair += 1;
                 }
-                let old_row = if i + 1 < old_walls.start.len() {
-                    old_walls.row(i)
-                } else {
-                    0..0
-                };
+                let old_row = old_wall_row(i);
                 for _ in 0..piece.wall_counts[row] {
                     let e = piece.elements[next_wall];
                     let mut slot = WallSlot {

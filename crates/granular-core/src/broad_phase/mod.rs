@@ -4,6 +4,5 @@
 pub mod cell_grid;
 
 pub use cell_grid::{
-    needs_rebuild, needs_rebuild_after_step, pebble_displacements, rebuild, rebuild_with,
-    RebuildScratch,
+    list_holds, needs_rebuild, needs_rebuild_after_step, rebuild, rebuild_with, RebuildScratch,
 };
