@@ -33,8 +33,7 @@ pub fn list_holds(
     if store.stale || built.len() != pos.len() {
         return None;
     }
-    let (first, second) =
-        two_largest_keeping_nan(pos.len(), |k| (pos[k] - built[k]).norm_squared());
+    let (first, second) = two_largest_keeping_nan(pos, built, |p, b| (p - b).norm_squared());
     let (max_pebble, second) = (first.sqrt(), second.sqrt());
     let max_wall = max_wall_displacement(store, walls)?;
     // Written so that a NaN asks for a rebuild.

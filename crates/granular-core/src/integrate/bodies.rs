@@ -284,7 +284,14 @@ fn integrate_chunk<const SINGLE: bool, const E: bool>(
         for local in pebbles.clone() {
             let (fq, tq) = (pf[local], pt[local]);
             f_contact += fq;
-            t_contact += cross(pebble_pos[local] - pos[k], fq) + tq;
+            // A pebble at the centre (no offsets) has no lever arm: its cross product would be
+            // a zero, which changes no sum that starts from +0 (a finite force assumed; with an
+            // infinite or NaN one the body's velocity is NaN anyway).
+            t_contact += if offsets.is_empty() {
+                tq
+            } else {
+                cross(pebble_pos[local] - pos[k], fq) + tq
+            };
         }
         force[k] = f_contact;
         torque[k] = t_contact;
@@ -343,12 +350,12 @@ fn integrate_chunk<const SINGLE: bool, const E: bool>(
     // The maxima after the loop, not in it: a running maximum there is a chain from body to
     // body that the compiler keeps in memory (the loop has too many live values).
     // sqrt is monotonic: the largest speed is the root of the largest square.
-    e.max_speed = largest_keeping_nan(n, |k| vel[k].norm_squared()).sqrt();
+    e.max_speed = largest_keeping_nan(vel, |v| v.norm_squared()).sqrt();
     (e.max_displacement_squared, e.second_displacement_squared) = if built.is_empty() {
         (0.0, 0.0)
     } else {
         let built = &built[..n_local];
-        two_largest_keeping_nan(n_local, |k| (pp[k] - built[k]).norm_squared())
+        two_largest_keeping_nan(pp, built, |p, b| (p - b).norm_squared())
     };
     (e, taken)
 }
@@ -420,53 +427,111 @@ fn second_of_two_pairs(a: (Real, Real), b: (Real, Real)) -> Real {
     max_keeping_nan(a.0.min(b.0), max_keeping_nan(a.1, b.1))
 }
 
-/// The largest and the second largest of `value(k)` for k in 0..n (non-negative values, 0 for
-/// none; NaN in both if any is NaN): four running pairs (value k into pair k % 4), merged.
+/// Running values of the maxima: four, so that no step waits on the one before, packed two to
+/// a vector register (with `k % 4` as an index they lived on the stack; with a NaN test in
+/// every select, and an index loop whose bounds checks stayed in, they took ~30 us of a 450 us
+/// step on the settled bed, now ~15).
+const MAX_LANES: usize = 4;
+
+/// One value per lane of the maxima.
+type Lanes = [Real; MAX_LANES];
+
+/// Lanes from a function of the lane index.
 #[inline(always)]
-pub(crate) fn two_largest_keeping_nan(n: usize, value: impl Fn(usize) -> Real) -> (Real, Real) {
-    let mut top = [(0.0, 0.0); 4];
-    // A value into its pair: the new second is the larger of the old second and the smaller of
-    // the old top and the value (no branch); a NaN sticks in the top.
-    let add = |(first, second): (Real, Real), x: Real| -> (Real, Real) {
-        let smaller = if x < first { x } else { first };
-        (max_keeping_nan(first, x), max_keeping_nan(second, smaller))
-    };
-    let whole = n - n % 4;
-    for k in (0..whole).step_by(4) {
-        for (l, t) in top.iter_mut().enumerate() {
-            *t = add(*t, value(k + l));
-        }
-    }
-    for k in whole..n {
-        top[k % 4] = add(top[k % 4], value(k));
-    }
-    let merge =
-        |a: (Real, Real), b: (Real, Real)| (max_keeping_nan(a.0, b.0), second_of_two_pairs(a, b));
-    let (first, second) = merge(merge(top[0], top[1]), merge(top[2], top[3]));
-    if first.is_nan() {
-        (Real::NAN, Real::NAN)
+fn lanes(f: impl FnMut(usize) -> Real) -> Lanes {
+    std::array::from_fn(f)
+}
+
+/// A NaN probe of non-negative values: their sum, NaN if and only if one of them is (no two
+/// infinities of opposite signs to cancel). Cheaper than a NaN test in every select: the selects
+/// below are plain `maxpd` / `minpd`, which drop a NaN, and the probe brings it back.
+#[inline(always)]
+fn probe_add(probe: Real, x: Real) -> Real {
+    probe + x
+}
+
+/// The larger of `x` and `m`, `m` if either is NaN (one `maxpd`; the NaN probe covers it).
+#[inline(always)]
+fn larger(x: Real, m: Real) -> Real {
+    if x > m {
+        x
     } else {
-        (first, second)
+        m
     }
 }
 
-/// The largest of `value(k)` for k in 0..n, non-negative values (0 for none), NaN if any is;
-/// four running maxima (value k goes into maximum k % 4), so that no step waits on the one
-/// before. The loop runs four values a turn, so that the four live in registers (with `k % 4`
-/// as an index they lived on the stack: a chain of stores and loads, a sixth of the body stage).
+/// The smaller of `x` and `m`, `m` if either is NaN (one `minpd`).
 #[inline(always)]
-fn largest_keeping_nan(n: usize, value: impl Fn(usize) -> Real) -> Real {
-    let mut m = [0.0; 4];
-    let whole = n - n % 4;
-    for k in (0..whole).step_by(4) {
-        for (l, m) in m.iter_mut().enumerate() {
-            *m = max_keeping_nan(*m, value(k + l));
+fn smaller(x: Real, m: Real) -> Real {
+    if x < m {
+        x
+    } else {
+        m
+    }
+}
+
+/// The largest and the second largest of `value(a[k], b[k])` over `a` (non-negative values, 0
+/// for none; NaN in both if any is NaN; `b` at least as long): [`MAX_LANES`] running pairs
+/// (value k into pair k % [`MAX_LANES`]), merged; a value into its pair: the new second is the larger of the old
+/// second and the smaller of the old top and the value (no branch).
+#[inline(always)]
+pub(crate) fn two_largest_keeping_nan<A, B>(
+    a: &[A],
+    b: &[B],
+    value: impl Fn(&A, &B) -> Real,
+) -> (Real, Real) {
+    let b = &b[..a.len()];
+    let (mut first, mut second, mut probe) = ([0.0; MAX_LANES], [0.0; MAX_LANES], [0.0; MAX_LANES]);
+    // Lane by lane in whole-array statements, which the compiler packs into vector selects.
+    let mut add = |x: Lanes| {
+        let below_first = lanes(|l| smaller(x[l], first[l]));
+        second = lanes(|l| larger(below_first[l], second[l]));
+        first = lanes(|l| larger(x[l], first[l]));
+        probe = lanes(|l| probe_add(probe[l], x[l]));
+    };
+    let (groups_a, groups_b) = (a.chunks_exact(MAX_LANES), b.chunks_exact(MAX_LANES));
+    let (rest_a, rest_b) = (groups_a.remainder(), groups_b.remainder());
+    for (ga, gb) in groups_a.zip(groups_b) {
+        add(lanes(|l| value(&ga[l], &gb[l])));
+    }
+    // The rest into lanes 0.. with zeros elsewhere (a zero changes no pair of non-negatives).
+    add(lanes(|l| {
+        if l < rest_a.len() {
+            value(&rest_a[l], &rest_b[l])
+        } else {
+            0.0
         }
+    }));
+    if probe.iter().any(|p| p.is_nan()) {
+        return (Real::NAN, Real::NAN);
     }
-    for k in whole..n {
-        m[k % 4] = max_keeping_nan(m[k % 4], value(k));
+    let merge =
+        |a: (Real, Real), b: (Real, Real)| (max_keeping_nan(a.0, b.0), second_of_two_pairs(a, b));
+    merge(
+        merge((first[0], second[0]), (first[1], second[1])),
+        merge((first[2], second[2]), (first[3], second[3])),
+    )
+}
+
+/// The largest of `value(a[k])` over `a`, non-negative values (0 for none), NaN if any is;
+/// [`MAX_LANES`] running maxima (value k goes into maximum k % [`MAX_LANES`]), merged.
+#[inline(always)]
+fn largest_keeping_nan<A>(a: &[A], value: impl Fn(&A) -> Real) -> Real {
+    let (mut m, mut probe) = ([0.0; MAX_LANES], [0.0; MAX_LANES]);
+    let mut add = |x: Lanes| {
+        m = lanes(|l| larger(x[l], m[l]));
+        probe = lanes(|l| probe_add(probe[l], x[l]));
+    };
+    let groups = a.chunks_exact(MAX_LANES);
+    let rest = groups.remainder();
+    for g in groups {
+        add(lanes(|l| value(&g[l])));
     }
-    max_keeping_nan(max_keeping_nan(m[0], m[1]), max_keeping_nan(m[2], m[3]))
+    add(lanes(|l| rest.get(l).map_or(0.0, &value)));
+    if probe.iter().any(|p| p.is_nan()) {
+        return Real::NAN;
+    }
+    larger(larger(m[0], m[1]), larger(m[2], m[3]))
 }
 
 #[cfg(test)]
@@ -494,12 +559,19 @@ mod tests {
         // The chunk's maxima (four running ones): a NaN in any place of any of the four.
         for at in 0..9 {
             let value = |k: usize| if k == at { Real::NAN } else { k as Real };
-            assert!(largest_keeping_nan(9, value).is_nan(), "NaN at {at}");
+            assert!(
+                largest_keeping_nan(&(0..9).collect::<Vec<usize>>(), |&k| value(k)).is_nan(),
+                "NaN at {at}"
+            );
         }
         let values = [3.0, 7.0, 1.0, 2.0, 5.0, 6.5, 0.0, 1.0, 4.0];
         for n in 0..=values.len() {
             let expected = values[..n].iter().copied().fold(0.0, Real::max);
-            assert_eq!(largest_keeping_nan(n, |k| values[k]), expected, "first {n}");
+            assert_eq!(
+                largest_keeping_nan(&values[..n], |&v| v),
+                expected,
+                "first {n}"
+            );
         }
         assert!((calm + blown).max_speed.is_nan());
         assert!((blown + calm).max_speed.is_nan());
@@ -519,13 +591,13 @@ mod tests {
                 sorted.get(1).copied().unwrap_or(0.0),
             );
             assert_eq!(
-                two_largest_keeping_nan(n, |k| values[k]),
+                two_largest_keeping_nan(&values[..n], &values[..n], |&v, _| v),
                 expected,
                 "first {n}"
             );
             for cut in 0..=n {
                 let pair = |r: std::ops::Range<usize>| {
-                    let (a, b) = two_largest_keeping_nan(r.len(), |k| values[r.start + k]);
+                    let (a, b) = two_largest_keeping_nan(&values[r.clone()], &values[r], |&v, _| v);
                     BodyEnergy {
                         max_displacement_squared: a,
                         second_displacement_squared: b,
@@ -545,8 +617,16 @@ mod tests {
         }
         for at in 0..9 {
             let value = |k: usize| if k == at { Real::NAN } else { k as Real };
-            let (a, b) = two_largest_keeping_nan(9, value);
+            let ks: Vec<usize> = (0..9).collect();
+            let (a, b) = two_largest_keeping_nan(&ks, &ks, |&k, _| value(k));
             assert!(a.is_nan() && b.is_nan(), "NaN at {at}");
         }
+        // Infinities are values, not NaNs (the NaN probe is a sum of non-negatives).
+        let huge = [1.0, Real::INFINITY, 2.0, Real::INFINITY, 3.0];
+        assert_eq!(
+            two_largest_keeping_nan(&huge, &huge, |&v, _| v),
+            (Real::INFINITY, Real::INFINITY)
+        );
+        assert_eq!(largest_keeping_nan(&huge[2..], |&v| v), Real::INFINITY);
     }
 }
