@@ -4,7 +4,8 @@
 //! pebble order is spatial; a rained bed's order is the order the grains were drawn in, random
 //! in space, and the sweep's strips then read partners written by the other core (session 9:
 //! ~58-73 ns per particle-step at 1 thread, ~52-54 at 2, against ~45 / ~25 on the benchmark
-//! bed; with the grains numbered in rows ~51-57 / ~30-41). Run:
+//! bed; with the grains numbered in rows ~51-57 / ~30-41). Each run is timed as rained and
+//! after `State::sort_bodies_spatially`, alternately. Run:
 //! `cargo run --release -p granular-core --example rained_steps`.
 
 use granular_core::backend::{Backend, CpuBackend};
@@ -43,15 +44,19 @@ fn main() -> std::result::Result<(), Box<dyn std::error::Error>> {
     cpu.upload(&state)?;
     cpu.step(20_000)?;
     cpu.download(&mut state)?;
-    for threads in [1, 2, 1, 2] {
-        let mut cpu = CpuBackend::new(threads)?;
-        cpu.upload(&state)?;
-        let t = std::time::Instant::now();
-        cpu.step(1000)?;
-        println!(
-            "rained, threads {threads}: {:.1} ns per particle-step",
-            t.elapsed().as_secs_f64() / 1000.0 / 1e4 * 1e9
-        );
+    let mut sorted = state.clone();
+    sorted.sort_bodies_spatially()?;
+    for threads in [1, 2, 1, 2, 1, 2] {
+        for (name, bed) in [("as rained", &state), ("sorted", &sorted)] {
+            let mut cpu = CpuBackend::new(threads)?;
+            cpu.upload(bed)?;
+            let t = std::time::Instant::now();
+            cpu.step(1000)?;
+            println!(
+                "{name}, threads {threads}: {:.1} ns per particle-step",
+                t.elapsed().as_secs_f64() / 1000.0 / 1e4 * 1e9
+            );
+        }
     }
     Ok(())
 }

@@ -46,6 +46,7 @@ pub mod narrow_phase;
 pub mod pipeline;
 pub mod presets;
 pub mod removal;
+pub mod renumber;
 mod slices;
 pub mod state;
 mod sweep;
