@@ -219,3 +219,4 @@ fn a_renumbering_that_is_not_a_permutation_is_an_error() {
     }
     assert_eq!(s.particles, before.particles, "nothing changed");
 }
+

@@ -395,6 +395,11 @@ pub fn build_state(s: &Scenario) -> std::result::Result<State, BuildError> {
             .map_err(at(p))?;
         }
     }
+    if sim.sort_bodies {
+        state
+            .sort_bodies_spatially()
+            .map_err(at(root("simulation").k("sort_bodies")))?;
+    }
     Ok(state)
 }
 
@@ -461,4 +466,28 @@ fn add_tools(s: &Scenario, state: &mut State) -> std::result::Result<(), BuildEr
         .map_err(rig_err(p))?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::build_state;
+
+    /// `[simulation] sort_bodies = true`: the scenario's rained bed is built numbered in rows,
+    /// with the same bodies (ids, masses, positions) as without.
+    #[test]
+    fn a_scenario_with_sort_bodies_builds_its_bed_in_rows() {
+        let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/good/all_features.toml");
+        let text = std::fs::read_to_string(file).unwrap();
+        assert!(text.contains("sort_bodies = true"));
+        let build = |text: &str| {
+            let scenario = granular_cli::scenario::parse("all_features.toml", text).unwrap();
+            build_state(&scenario).unwrap()
+        };
+        let sorted = build(&text);
+        let plain = build(&text.replace("sort_bodies = true", "sort_bodies = false"));
+        let mut expected = plain.clone();
+        assert!(expected.sort_bodies_spatially().unwrap(), "the plain bed is not in rows");
+        assert_eq!(sorted.particles, expected.particles);
+        assert_ne!(sorted.particles.bodies.id, plain.particles.bodies.id);
+    }
 }

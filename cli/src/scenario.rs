@@ -116,6 +116,12 @@ pub struct Simulation {
     pub track_energy: bool,
     /// Clip tensile dashpot forces (PFC's no-tension mode).
     pub no_tension: bool,
+    /// Renumber the bodies in rows (bottom up, left to right) once the particles are placed,
+    /// so that bodies near in space are near in memory: a rained bed, numbered in draw order,
+    /// then steps as fast as a lattice-poured one (about twice as fast on two threads). The
+    /// physics is the same; the order of the float sums, and so the run's bits, are not those
+    /// of the unsorted run.
+    pub sort_bodies: bool,
 }
 
 impl Default for Simulation {
@@ -140,6 +146,7 @@ impl Default for Simulation {
             time_step_interval: 100,
             track_energy: true,
             no_tension: false,
+            sort_bodies: false,
         }
     }
 }

@@ -73,6 +73,8 @@ thickness = 0.2
 local_damping = 0.7
 seed = 1
 threads = 0
+# The rained grains renumbered in rows once placed: the same physics, ~2x faster on two threads.
+sort_bodies = true
 
 [[materials]]
 name = "{material}"
