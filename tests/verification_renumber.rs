@@ -219,4 +219,3 @@ fn a_renumbering_that_is_not_a_permutation_is_an_error() {
     }
     assert_eq!(s.particles, before.particles, "nothing changed");
 }
-

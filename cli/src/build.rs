@@ -476,7 +476,10 @@ mod tests {
     /// with the same bodies (ids, masses, positions) as without.
     #[test]
     fn a_scenario_with_sort_bodies_builds_its_bed_in_rows() {
-        let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/good/all_features.toml");
+        let file = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../tests/good/all_features.toml"
+        );
         let text = std::fs::read_to_string(file).unwrap();
         assert!(text.contains("sort_bodies = true"));
         let build = |text: &str| {
@@ -486,7 +489,10 @@ mod tests {
         let sorted = build(&text);
         let plain = build(&text.replace("sort_bodies = true", "sort_bodies = false"));
         let mut expected = plain.clone();
-        assert!(expected.sort_bodies_spatially().unwrap(), "the plain bed is not in rows");
+        assert!(
+            expected.sort_bodies_spatially().unwrap(),
+            "the plain bed is not in rows"
+        );
         assert_eq!(sorted.particles, expected.particles);
         assert_ne!(sorted.particles.bodies.id, plain.particles.bodies.id);
     }

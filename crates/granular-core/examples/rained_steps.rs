@@ -4,8 +4,9 @@
 //! pebble order is spatial; a rained bed's order is the order the grains were drawn in, random
 //! in space, and the sweep's strips then read partners written by the other core (session 9:
 //! ~58-73 ns per particle-step at 1 thread, ~52-54 at 2, against ~45 / ~25 on the benchmark
-//! bed; with the grains numbered in rows ~51-57 / ~30-41). Each run is timed as rained and
-//! after `State::sort_bodies_spatially`, alternately. Run:
+//! bed; with the grains numbered in rows ~51-57 / ~30-41). Each run is timed as rained, sorted
+//! by `State::sort_bodies_spatially` once placed (as `[simulation] sort_bodies` does) and
+//! settled, and sorted after settling, alternately. Run:
 //! `cargo run --release -p granular-core --example rained_steps`.
 
 use granular_core::backend::{Backend, CpuBackend};
@@ -40,14 +41,27 @@ fn main() -> std::result::Result<(), Box<dyn std::error::Error>> {
         .add_box(b, wall, Vec2::zeros(), Vec2::new(w, 0.6), false)?;
     rain_fill(&mut state, &spec)?;
     state.params.track_energy = false;
-    let mut cpu = CpuBackend::new(2)?;
-    cpu.upload(&state)?;
-    cpu.step(20_000)?;
-    cpu.download(&mut state)?;
+    let settle = |mut state: State| -> std::result::Result<State, Box<dyn std::error::Error>> {
+        let mut cpu = CpuBackend::new(2)?;
+        cpu.upload(&state)?;
+        cpu.step(20_000)?;
+        cpu.download(&mut state)?;
+        Ok(state)
+    };
+    // Sorted once placed (what `[simulation] sort_bodies` does), then settled ...
+    let mut placed_sorted = state.clone();
+    placed_sorted.sort_bodies_spatially()?;
+    let placed_sorted = settle(placed_sorted)?;
+    // ... and sorted after settling.
+    let state = settle(state)?;
     let mut sorted = state.clone();
     sorted.sort_bodies_spatially()?;
     for threads in [1, 2, 1, 2, 1, 2] {
-        for (name, bed) in [("as rained", &state), ("sorted", &sorted)] {
+        for (name, bed) in [
+            ("as rained", &state),
+            ("sorted once placed", &placed_sorted),
+            ("sorted after settling", &sorted),
+        ] {
             let mut cpu = CpuBackend::new(threads)?;
             cpu.upload(bed)?;
             let t = std::time::Instant::now();
