@@ -82,15 +82,7 @@ fn a_renumbered_run_is_the_same_physics() {
     // Per id, to the rounding of the sums: measured 1e-15 m, 6e-13 m/s, 2e-10 rad/s; with the
     // rolling moment or the shear force of the turned pairs taken with the wrong sign,
     // 1e-4 m, 0.08 m/s and 11 rad/s.
-    let at = index_of_id(&b);
-    let (mut worst_pos, mut worst_vel, mut worst_spin) = (0.0f64, 0.0f64, 0.0f64);
-    for k in 0..a.particles.bodies.len() {
-        let j = at[&a.particles.bodies.id[k]];
-        let (pa, pb) = (&a.particles.bodies, &b.particles.bodies);
-        worst_pos = worst_pos.max((pa.pos[k] - pb.pos[j]).norm());
-        worst_vel = worst_vel.max((pa.vel[k] - pb.vel[j]).norm());
-        worst_spin = worst_spin.max((pa.omega[k] - pb.omega[j]).abs());
-    }
+    let (worst_pos, worst_vel, worst_spin) = worst_differences(&a, &b);
     assert!(worst_pos < 1e-12, "position {worst_pos:e} m");
     assert!(worst_vel < 1e-9, "velocity {worst_vel:e} m/s");
     assert!(worst_spin < 1e-6, "spin {worst_spin:e} rad/s");
@@ -121,6 +113,49 @@ fn a_renumbered_run_is_the_same_physics() {
         );
     }
     assert!(a.energy.boundary_total().abs() > 0.0);
+}
+
+/// The worst per-id differences of position [m], velocity [m/s] and spin [rad/s] between two
+/// states with the same bodies.
+fn worst_differences(a: &State, b: &State) -> (f64, f64, f64) {
+    let at = index_of_id(b);
+    let (pa, pb) = (&a.particles.bodies, &b.particles.bodies);
+    assert_eq!(pa.len(), pb.len());
+    (0..pa.len()).fold((0.0, 0.0, 0.0), |(x, v, w), k| {
+        let j = at[&pa.id[k]];
+        (
+            f64::max(x, (pa.pos[k] - pb.pos[j]).norm()),
+            f64::max(v, (pa.vel[k] - pb.vel[j]).norm()),
+            f64::max(w, (pa.omega[k] - pb.omega[j]).abs()),
+        )
+    })
+}
+
+/// Grains added since the last step have no rows in the lists yet: the rows of the others are
+/// remapped, the next step rebuilds the list with their histories, and the run is the same.
+#[test]
+fn grains_added_since_the_last_step_are_renumbered_too() {
+    let mut start = moving_bed(6_000);
+    rain_disks(
+        &mut start,
+        [Vec2::new(0.0, 0.4), Vec2::new(0.15, 0.5)],
+        40,
+        [0.002, 0.004],
+        3,
+    );
+    let rows = start.contacts.pairs.start.len() - 1;
+    assert!(
+        rows < start.particles.pebbles.len(),
+        "the list predates the new grains"
+    );
+    let mut renumbered = start.clone();
+    renumbered.reorder_bodies(&reversed(&start)).unwrap();
+    let (a, b) = (run_cpu(&start, 1, 300), run_cpu(&renumbered, 1, 300));
+    let (x, v, w) = worst_differences(&a, &b);
+    assert!(
+        x < 1e-12 && v < 1e-9 && w < 1e-6,
+        "{x:e} m, {v:e} m/s, {w:e} rad/s"
+    );
 }
 
 #[test]

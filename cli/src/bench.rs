@@ -30,8 +30,9 @@ pub struct BenchArgs {
     /// Timed steps.
     #[arg(long, default_value_t = TIMED_STEPS)]
     steps: u64,
-    /// Track the energy ledger during the timed section.
-    #[arg(long, default_value_t = true, action = clap::ArgAction::Set)]
+    /// Track the energy ledger (settling and timed section). Off by default: the benchmark is
+    /// the system LAMMPS runs, which keeps no energy ledger (`true` adds ours, ~1.5x the cost).
+    #[arg(long, default_value_t = false, action = clap::ArgAction::Set)]
     energy: bool,
     /// Random seed of the radii and jitter.
     #[arg(long, default_value_t = 1)]

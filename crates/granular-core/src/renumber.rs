@@ -143,17 +143,31 @@ impl State {
             *body = new_body[*body as usize];
         }
 
+        // The lists hold rows for the pebbles that existed at the last step (fewer where grains
+        // were added since): their slots are remapped; the pebbles added since have none yet.
         let c = &mut self.contacts;
-        let built = c.pairs.start.len() == np + 1 && c.walls.start.len() == np + 1;
-        if !built {
-            // No list yet (or one for other pebbles): the next step builds it from scratch.
-            c.stale = true;
-            c.pos_at_build.clear();
-            return Ok(());
+        let (pair_rows, wall_rows) = (
+            c.pairs.start.len().saturating_sub(1),
+            c.walls.start.len().saturating_sub(1),
+        );
+        if pair_rows > np || wall_rows > np {
+            // Lists of pebbles that are gone (not made by this crate's operations): nothing
+            // can be carried over; the next step builds them from scratch.
+            c.pairs = Default::default();
+            c.walls = Default::default();
+        } else if pair_rows > 0 || wall_rows > 0 {
+            self.remap_pairs(&new_pebble);
+            self.remap_walls(&pebble_order, &new_pebble, wall_rows);
         }
-        self.remap_pairs(&new_pebble);
-        self.remap_walls(&pebble_order, &new_pebble);
-        permute(&mut self.contacts.pos_at_build, &pebble_order);
+        let c = &mut self.contacts;
+        if c.pos_at_build.len() == np {
+            permute(&mut c.pos_at_build, &pebble_order);
+        } else {
+            // Built before pebbles were added: the next step rebuilds (carrying the histories
+            // of the remapped rows).
+            c.pos_at_build.clear();
+            c.stale = true;
+        }
         Ok(())
     }
 
@@ -216,18 +230,21 @@ impl State {
         pairs.build_lower(np);
     }
 
-    /// The wall candidate list under the new pebble numbers: each pebble's row moved with it.
-    fn remap_walls(&mut self, pebble_order: &[usize], new_pebble: &[u32]) {
+    /// The wall candidate list under the new pebble numbers: each pebble's row moved with it
+    /// (none for the pebbles from `rows` on, added since the list was built).
+    fn remap_walls(&mut self, pebble_order: &[usize], new_pebble: &[u32], rows: usize) {
         let walls = &mut self.contacts.walls;
         let mut slots: Vec<WallSlot> = Vec::with_capacity(walls.slots.len());
         let mut start = Vec::with_capacity(pebble_order.len() + 1);
         start.push(0u32);
         for &old in pebble_order {
-            let row = walls.start[old] as usize..walls.start[old + 1] as usize;
-            slots.extend(walls.slots[row].iter().map(|slot| WallSlot {
-                owner: new_pebble[slot.owner as usize],
-                ..*slot
-            }));
+            if old < rows {
+                let row = walls.start[old] as usize..walls.start[old + 1] as usize;
+                slots.extend(walls.slots[row].iter().map(|slot| WallSlot {
+                    owner: new_pebble[slot.owner as usize],
+                    ..*slot
+                }));
+            }
             start.push(slots.len() as u32);
         }
         walls.slots = slots;
