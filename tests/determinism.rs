@@ -1,7 +1,6 @@
 //! Bitwise determinism: equal state hashes for 1, 2 and 4 threads, and a checkpoint-restart equals
 //! an uninterrupted run (in memory and through a file).
 
-use granular_core::body::ClumpTemplate;
 use granular_core::checkpoint;
 use granular_core::prelude::*;
 use granular_tests::*;
@@ -9,14 +8,7 @@ use granular_tests::*;
 fn mixed_bed() -> State {
     let mut state = rained_bed(600, 0.2, 0.002, 0.004, 0.3, 0.7, 42);
     let g = state.materials.id("grain").unwrap();
-    let t = ClumpTemplate::new(
-        "pair",
-        &[
-            (Vec2::new(-0.002, 0.0), 0.003),
-            (Vec2::new(0.002, 0.0), 0.002),
-        ],
-    )
-    .unwrap();
+    let t = two_disk_clump();
     for k in 0..40 {
         let x = 0.02 + 0.004 * (k % 40) as f64 * 1.0;
         state

@@ -242,3 +242,15 @@ pub fn add_servo_lid(state: &mut State, width: f64, target: f64) {
         .unwrap();
     state.contacts.stale = true;
 }
+
+/// The clump template "pair": a 3 mm and a 2 mm disk, their centres 4 mm apart.
+pub fn two_disk_clump() -> granular_core::body::ClumpTemplate {
+    granular_core::body::ClumpTemplate::new(
+        "pair",
+        &[
+            (Vec2::new(-0.002, 0.0), 0.003),
+            (Vec2::new(0.002, 0.0), 0.002),
+        ],
+    )
+    .unwrap()
+}

@@ -3,7 +3,6 @@
 //! seen from its other side - so a renumbered run is the same physics as the run it came from,
 //! to the rounding of its float sums (the order of the sums is all that changes).
 
-use granular_core::body::ClumpTemplate;
 use granular_core::prelude::*;
 use granular_tests::*;
 
@@ -13,14 +12,7 @@ use granular_tests::*;
 fn moving_bed(steps: u64) -> State {
     let mut state = rained_bed(300, 0.15, 0.002, 0.004, 0.3, 0.7, 11);
     let g = state.materials.id("grain").unwrap();
-    let t = ClumpTemplate::new(
-        "pair",
-        &[
-            (Vec2::new(-0.002, 0.0), 0.003),
-            (Vec2::new(0.002, 0.0), 0.002),
-        ],
-    )
-    .unwrap();
+    let t = two_disk_clump();
     for k in 0..20 {
         let at = Vec2::new(0.02 + 0.006 * k as f64, 0.33);
         let body = state

@@ -1,7 +1,9 @@
 //! Renumbering bodies between steps so that bodies near in space are near in memory, as
 //! LAMMPS's atom sort does. A rained bed numbers its grains in draw order, which is random in
-//! space: a chunk's rows then name partners all over the bed, every partner read is a cache
-//! miss, and on two threads half of them fall on lines the other core wrote in the last step.
+//! space: a chunk's rows then name partners all over the bed, a partner read uses one value of
+//! a cache line, and on two threads half of them fall on lines the other core wrote in the last
+//! step (a settled rained bed of 10,000 disks: ~55 against ~47 ns per particle-step at 1
+//! thread, ~55 against ~28 at 2; `examples/rained_steps.rs`).
 //! After [`State::sort_bodies_spatially`] the bodies run in rows, bottom up, and left to right
 //! in a row, as a lattice-poured bed is numbered.
 //!
