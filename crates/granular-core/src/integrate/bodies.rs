@@ -11,6 +11,7 @@ use crate::body::{DOF_ROT, DOF_X, DOF_Y};
 use crate::contact::store::PairSlot;
 use crate::math::{cross, omega_cross, rotate, Real, Vec2};
 use crate::state::BodyDamping;
+use crate::sweep::BODY_CHUNK;
 
 /// Energy increments of the bodies this step, and their kinetic energy after it.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -184,6 +185,28 @@ impl BodyStage<'_> {
     }
 }
 
+/// Each body's work terms of a chunk's step (energy ledger), summed after the body loop: the
+/// work of gravity, of the applied loads, and dissipated by local and by viscous damping [J].
+struct ChunkWork {
+    body: [Real; BODY_CHUNK],
+    applied: [Real; BODY_CHUNK],
+    local: [Real; BODY_CHUNK],
+    viscous: [Real; BODY_CHUNK],
+}
+
+impl ChunkWork {
+    /// Zeros (without the ledger never read: the optimiser drops them).
+    #[inline(always)]
+    fn zeros() -> ChunkWork {
+        ChunkWork {
+            body: [0.0; BODY_CHUNK],
+            applied: [0.0; BODY_CHUNK],
+            local: [0.0; BODY_CHUNK],
+            viscous: [0.0; BODY_CHUNK],
+        }
+    }
+}
+
 /// A lower-triangle slot's force and moment on its partner, handed from the strip that owns
 /// the slot to the strip that owns the partner.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -270,6 +293,14 @@ fn integrate_chunk<const SINGLE: bool, const E: bool>(
             pt,
         )
     };
+    // With the energy ledger each body's work terms go to `work` and are summed after the
+    // loop, in body order as before (the same bits): six running sums more in the loop spilled
+    // its values to the stack (16 vector registers), which doubled its time.
+    let mut work = ChunkWork::zeros();
+    assert!(
+        !E || n <= BODY_CHUNK,
+        "a chunk holds at most BODY_CHUNK bodies"
+    );
     for k in 0..n {
         let body = first_body + k;
         let (m, inertia, fixed) = (mass[k], inertia[k], fixed[k]);
@@ -322,12 +353,10 @@ fn integrate_chunk<const SINGLE: bool, const E: bool>(
         if E {
             let v_mid: Vec2 = (v + v_new) * 0.5;
             let w_mid = 0.5 * (w + w_new);
-            e.body_work -= m * gravity.dot(&v_mid) * dt;
-            e.applied_work += (f_applied.dot(&v_mid) + t_applied * w_mid) * dt;
-            e.damping_local -= (f_local.dot(&v_mid) + t_local * w_mid) * dt;
-            e.damping_viscous -= (f_viscous.dot(&v_mid) + t_viscous * w_mid) * dt;
-            e.kinetic_translation += 0.5 * m * v_new.norm_squared();
-            e.kinetic_rotation += 0.5 * inertia * w_new * w_new;
+            work.body[k] = m * gravity.dot(&v_mid) * dt;
+            work.applied[k] = (f_applied.dot(&v_mid) + t_applied * w_mid) * dt;
+            work.local[k] = (f_local.dot(&v_mid) + t_local * w_mid) * dt;
+            work.viscous[k] = (f_viscous.dot(&v_mid) + t_viscous * w_mid) * dt;
         }
         vel[k] = v_new;
         omega[k] = w_new;
@@ -345,6 +374,16 @@ fn integrate_chunk<const SINGLE: bool, const E: bool>(
                 pv[local] = v_new + omega_cross(w_new, arm);
             }
             pw[local] = w_new;
+        }
+    }
+    if E {
+        for k in 0..n {
+            e.body_work -= work.body[k];
+            e.applied_work += work.applied[k];
+            e.damping_local -= work.local[k];
+            e.damping_viscous -= work.viscous[k];
+            e.kinetic_translation += 0.5 * mass[k] * vel[k].norm_squared();
+            e.kinetic_rotation += 0.5 * inertia[k] * omega[k] * omega[k];
         }
     }
     // The maxima after the loop, not in it: a running maximum there is a chain from body to
