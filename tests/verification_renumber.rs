@@ -152,10 +152,40 @@ fn grains_added_since_the_last_step_are_renumbered_too() {
 
 #[test]
 fn a_renumbering_and_its_inverse_give_the_state_back() {
-    let start = moving_bed(6_000);
+    let mut start = moving_bed(6_000);
+    // Every per-body array distinct per body: fixed degrees of freedom and applied loads too.
+    let b = &mut start.particles.bodies;
+    let n = b.len();
+    b.fixed = (0..n).map(|k| (k % 8) as u8).collect();
+    b.applied_force = (0..n).map(|k| Vec2::new(k as f64, -(k as f64))).collect();
+    b.applied_torque = (0..n).map(|k| 0.5 * k as f64).collect();
     let order = reversed(&start);
     let mut s = start.clone();
     s.reorder_bodies(&order).unwrap();
+    // Each body's own values went with it (looked up by id).
+    let (before, after) = (&start.particles.bodies, &s.particles.bodies);
+    let at = index_of_id(&s);
+    for k in 0..n {
+        let j = at[&before.id[k]];
+        assert_eq!(
+            (
+                before.fixed[k],
+                before.applied_force[k],
+                before.applied_torque[k]
+            ),
+            (
+                after.fixed[j],
+                after.applied_force[j],
+                after.applied_torque[j]
+            )
+        );
+        assert_eq!(
+            (before.mass[k], before.pos[k]),
+            (after.mass[j], after.pos[j])
+        );
+        let pebbles = |b: &granular_core::body::BodySet, k: usize| b.pebbles(k).len();
+        assert_eq!(pebbles(before, k), pebbles(after, j));
+    }
     let mut inverse = vec![0; order.len()];
     for (k, &old) in order.iter().enumerate() {
         inverse[old] = k;
