@@ -294,8 +294,8 @@ fn integrate_chunk<const SINGLE: bool, const E: bool>(
         )
     };
     // With the energy ledger each body's work terms go to `work` and are summed after the
-    // loop, in body order as before (the same bits): six running sums more in the loop spilled
-    // its values to the stack (16 vector registers), which doubled its time.
+    // loop, in body order as before (the same bits): six running sums more in the loop left it
+    // short of registers, its values spilled to the stack (~2 % of a step with the ledger).
     let mut work = ChunkWork::zeros();
     assert!(
         !E || n <= BODY_CHUNK,
