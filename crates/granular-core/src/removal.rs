@@ -8,6 +8,7 @@
 //!
 //! [`EnergyLedger::removed`]: crate::energy::EnergyLedger::removed
 
+use crate::body::set::{for_each_body_array, for_each_pebble_array};
 use crate::error::{GranularError, Result};
 use crate::forces::leaving_contact_energy;
 use crate::math::Real;
@@ -111,18 +112,7 @@ impl State {
 
         let b = &mut self.particles.bodies;
         let counts: Vec<u32> = b.pebble_start.windows(2).map(|w| w[1] - w[0]).collect();
-        retain_flagged(&mut b.pos, &keep_body);
-        retain_flagged(&mut b.angle, &keep_body);
-        retain_flagged(&mut b.vel, &keep_body);
-        retain_flagged(&mut b.omega, &keep_body);
-        retain_flagged(&mut b.mass, &keep_body);
-        retain_flagged(&mut b.inertia, &keep_body);
-        retain_flagged(&mut b.force, &keep_body);
-        retain_flagged(&mut b.torque, &keep_body);
-        retain_flagged(&mut b.fixed, &keep_body);
-        retain_flagged(&mut b.applied_force, &keep_body);
-        retain_flagged(&mut b.applied_torque, &keep_body);
-        retain_flagged(&mut b.id, &keep_body);
+        for_each_body_array!(*b, retain_flagged, &keep_body);
         let mut start = vec![0u32];
         for (n, _) in counts.iter().zip(&keep_body).filter(|(_, &keep)| keep) {
             start.push(start.last().unwrap() + n);
@@ -130,15 +120,7 @@ impl State {
         b.pebble_start = start;
 
         let p = &mut self.particles.pebbles;
-        retain_flagged(&mut p.pos, &keep_pebble);
-        retain_flagged(&mut p.vel, &keep_pebble);
-        retain_flagged(&mut p.omega, &keep_pebble);
-        retain_flagged(&mut p.radius, &keep_pebble);
-        retain_flagged(&mut p.material, &keep_pebble);
-        retain_flagged(&mut p.body, &keep_pebble);
-        retain_flagged(&mut p.offset, &keep_pebble);
-        retain_flagged(&mut p.force, &keep_pebble);
-        retain_flagged(&mut p.torque, &keep_pebble);
+        for_each_pebble_array!(*p, retain_flagged, &keep_pebble);
         for body in &mut p.body {
             *body = new_body[*body as usize];
         }

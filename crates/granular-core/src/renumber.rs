@@ -24,6 +24,7 @@
 //!
 //! [`BodySet::id`]: crate::body::BodySet::id
 
+use crate::body::set::{for_each_body_array, for_each_pebble_array};
 use crate::contact::store::{PairSlot, WallSlot};
 use crate::contact::{ContactHistory, DeferredWork};
 use crate::error::{GranularError, Result};
@@ -112,18 +113,7 @@ impl State {
             .iter()
             .map(|&old| b.pebble_start[old + 1] - b.pebble_start[old])
             .collect();
-        permute(&mut b.pos, order);
-        permute(&mut b.angle, order);
-        permute(&mut b.vel, order);
-        permute(&mut b.omega, order);
-        permute(&mut b.mass, order);
-        permute(&mut b.inertia, order);
-        permute(&mut b.force, order);
-        permute(&mut b.torque, order);
-        permute(&mut b.fixed, order);
-        permute(&mut b.applied_force, order);
-        permute(&mut b.applied_torque, order);
-        permute(&mut b.id, order);
+        for_each_body_array!(*b, permute, order);
         b.pebble_start = std::iter::once(0)
             .chain(counts.iter().scan(0u32, |total, &n| {
                 *total += n;
@@ -132,15 +122,7 @@ impl State {
             .collect();
 
         let p = &mut self.particles.pebbles;
-        permute(&mut p.pos, &pebble_order);
-        permute(&mut p.vel, &pebble_order);
-        permute(&mut p.omega, &pebble_order);
-        permute(&mut p.radius, &pebble_order);
-        permute(&mut p.material, &pebble_order);
-        permute(&mut p.body, &pebble_order);
-        permute(&mut p.offset, &pebble_order);
-        permute(&mut p.force, &pebble_order);
-        permute(&mut p.torque, &pebble_order);
+        for_each_pebble_array!(*p, permute, &pebble_order);
         for body in &mut p.body {
             *body = new_body[*body as usize];
         }

@@ -126,6 +126,72 @@ impl PebbleSet {
     }
 }
 
+/// Calls `$f(&mut array, $arg)` on every per-body array of a [`BodySet`] (`pebble_start` and
+/// `next_id` are not one per body). The one list that renumbering and removal go through; the
+/// destructuring is exhaustive, so a new field does not compile until it is placed here or
+/// named as not per body.
+macro_rules! for_each_body_array {
+    ($set:expr, $f:ident, $arg:expr) => {{
+        let $crate::body::BodySet {
+            pos,
+            angle,
+            vel,
+            omega,
+            mass,
+            inertia,
+            force,
+            torque,
+            fixed,
+            applied_force,
+            applied_torque,
+            id,
+            pebble_start: _,
+            next_id: _,
+        } = &mut $set;
+        $f(pos, $arg);
+        $f(angle, $arg);
+        $f(vel, $arg);
+        $f(omega, $arg);
+        $f(mass, $arg);
+        $f(inertia, $arg);
+        $f(force, $arg);
+        $f(torque, $arg);
+        $f(fixed, $arg);
+        $f(applied_force, $arg);
+        $f(applied_torque, $arg);
+        $f(id, $arg);
+    }};
+}
+pub(crate) use for_each_body_array;
+
+/// Calls `$f(&mut array, $arg)` on every per-pebble array of a [`PebbleSet`] (exhaustive, as
+/// [`for_each_body_array`]).
+macro_rules! for_each_pebble_array {
+    ($set:expr, $f:ident, $arg:expr) => {{
+        let $crate::body::PebbleSet {
+            pos,
+            vel,
+            omega,
+            radius,
+            material,
+            body,
+            offset,
+            force,
+            torque,
+        } = &mut $set;
+        $f(pos, $arg);
+        $f(vel, $arg);
+        $f(omega, $arg);
+        $f(radius, $arg);
+        $f(material, $arg);
+        $f(body, $arg);
+        $f(offset, $arg);
+        $f(force, $arg);
+        $f(torque, $arg);
+    }};
+}
+pub(crate) use for_each_pebble_array;
+
 /// Both sets, kept consistent by the adders.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct Particles {
