@@ -15,7 +15,7 @@ fn moving_bed(steps: u64) -> State {
     let t = two_disk_clump();
     for k in 0..20 {
         let at = Vec2::new(0.02 + 0.006 * k as f64, 0.33);
-        let body = state
+        state
             .particles
             .add_clump(
                 &state.materials,
@@ -27,7 +27,6 @@ fn moving_bed(steps: u64) -> State {
                 MassModel::default(),
             )
             .unwrap();
-        assert!(body > 0);
     }
     state.materials.materials[0].normal_damping = 0.2;
     state.materials.materials[0].rolling_friction = 0.05;

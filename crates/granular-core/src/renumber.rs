@@ -28,6 +28,7 @@ use crate::body::set::{for_each_body_array, for_each_pebble_array};
 use crate::contact::store::{PairSlot, WallSlot};
 use crate::contact::{ContactHistory, DeferredWork};
 use crate::error::{GranularError, Result};
+use crate::forces::PairFrame;
 use crate::math::{cross, Real, Vec2};
 use crate::state::State;
 
@@ -248,13 +249,17 @@ fn moment_on_owner(
     (radius_i, radius_j): (Real, Real),
 ) -> Real {
     let d = pos_i - pos_j;
-    let dist = d.norm();
-    let n = if dist > 0.0 {
-        d / dist
-    } else {
-        Vec2::new(1.0, 0.0)
-    };
-    let overlap = radius_i + radius_j - dist;
-    let arm_i = -n * (radius_i - 0.5 * overlap);
-    cross(arm_i, slot.force) + slot.history.rolling_moment
+    // The force stage's pair frame (its velocities do not enter the lever arm).
+    let frame = PairFrame::new(
+        d,
+        d.norm_squared(),
+        radius_i + radius_j,
+        radius_i,
+        radius_j,
+        Vec2::zeros(),
+        0.0,
+        Vec2::zeros(),
+        0.0,
+    );
+    cross(frame.arm_i, slot.force) + slot.history.rolling_moment
 }

@@ -13,3 +13,21 @@ pub(crate) fn split_at_ends<'a, T>(mut slice: &'a mut [T], ends: &[usize]) -> Ve
     }
     out
 }
+
+/// The pieces of `slice` at the given ascending, disjoint ranges.
+pub(crate) fn pick<'a, T>(
+    mut slice: &'a mut [T],
+    ranges: &[std::ops::Range<usize>],
+) -> Vec<&'a mut [T]> {
+    let mut out = Vec::with_capacity(ranges.len());
+    let mut offset = 0;
+    for r in ranges {
+        let rest = std::mem::take(&mut slice);
+        let (_, tail) = rest.split_at_mut(r.start - offset);
+        let (piece, tail) = tail.split_at_mut(r.end - r.start);
+        out.push(piece);
+        slice = tail;
+        offset = r.end;
+    }
+    out
+}

@@ -23,7 +23,7 @@ use crate::contact::{ContactStore, DeferredWork, MaterialTable};
 use crate::forces::{ChunkRows, ForceStage, PebbleAccum, PebbleView};
 use crate::integrate::{BodyChunk, BodyEnergy, BodyStage, HandedSlot};
 use crate::math::{Real, Vec2};
-use crate::slices::split_at_ends;
+use crate::slices::{pick, split_at_ends};
 use crate::state::BodyDamping;
 use crate::wall::WallSet;
 use rayon::prelude::*;
@@ -477,21 +477,6 @@ fn keep_workers_awake() {
             WAIT_AWAKE,
         );
     });
-}
-
-/// The pieces of `slice` at the given ascending, disjoint ranges.
-fn pick<'a, T>(mut slice: &'a mut [T], ranges: &[std::ops::Range<usize>]) -> Vec<&'a mut [T]> {
-    let mut out = Vec::with_capacity(ranges.len());
-    let mut offset = 0;
-    for r in ranges {
-        let rest = std::mem::take(&mut slice);
-        let (_, tail) = rest.split_at_mut(r.start - offset);
-        let (piece, tail) = tail.split_at_mut(r.end - r.start);
-        out.push(piece);
-        slice = tail;
-        offset = r.end;
-    }
-    out
 }
 
 /// What a strip does out of the plain chunk order, so that the chunks at its start need no

@@ -36,9 +36,15 @@ pub fn list_holds(
     let (first, second) = two_largest_keeping_nan(pos, built, |p, b| (p - b).norm_squared());
     let (max_pebble, second) = (first.sqrt(), second.sqrt());
     let max_wall = max_wall_displacement(store, walls)?;
-    // Written so that a NaN asks for a rebuild.
-    (max_pebble + second <= store.skin && max_pebble + max_wall <= store.skin)
-        .then_some((max_pebble, second))
+    holds(store.skin, max_pebble, second, max_wall).then_some((max_pebble, second))
+}
+
+/// Whether a list built with `skin` still holds every pair that can touch after the pebbles
+/// moved by at most `largest` and `second` (two different pebbles) and the walls by
+/// `wall` [m]: a pair of pebbles closes by at most the two largest displacements together, a
+/// pebble and a wall by the largest and the wall's. Written so that a NaN asks for a rebuild.
+fn holds(skin: Real, largest: Real, second: Real, wall: Real) -> bool {
+    largest + second <= skin && largest + wall <= skin
 }
 
 fn max_wall_displacement(store: &ContactStore, walls: &WallSet) -> Option<Real> {
@@ -76,9 +82,7 @@ pub fn needs_rebuild_after_step(
     let Some(max_wall) = max_wall_displacement(store, walls) else {
         return true;
     };
-    let max_pebble = store.max_displacement;
-    // Written so that a NaN asks for a rebuild.
-    !(max_pebble + second_pebble <= store.skin && max_pebble + max_wall <= store.skin)
+    !holds(store.skin, store.max_displacement, second_pebble, max_wall)
 }
 
 /// Memory that a rebuild reuses from the last one (the pipeline keeps it between rebuilds): the
