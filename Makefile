@@ -1,6 +1,6 @@
 # The two commands of the README: `make demo` runs a real scenario end to end, `make test` runs
 # the whole test suite. Both install what they need first (scripts/setup.sh).
-.PHONY: setup demo test bench fmt
+.PHONY: setup demo test verify bench fmt
 
 setup:
 	@scripts/setup.sh
@@ -8,8 +8,17 @@ setup:
 demo: setup
 	cargo run --release -p granular-cli -- run scenarios/blade_push.toml --out runs/blade_push --force
 
+# The tests: built in the release profile (shared with `make demo`), run by cargo-nextest (test
+# binaries side by side, each test in its own process, the slowest first: .config/nextest.toml),
+# then the doc examples. The slowest tests are listed in docs/testing.md.
 test: setup
-	cargo test --workspace --release
+	cargo nextest run --workspace --release --no-fail-fast
+	cargo test --workspace --doc --release
+
+# The long verifications, not in CI: the GPU runs every verification case at full size, the
+# 1,000- and 10,000-disk CPU/GPU agreement runs, and `check` on all 120 thesis cases.
+verify: setup
+	GRANULAR_VERIFY=full cargo nextest run --workspace --release --no-fail-fast --run-ignored all
 
 bench: setup
 	cargo run --release -p granular-cli -- bench --preset settle-10k --threads 1 --json

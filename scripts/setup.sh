@@ -19,6 +19,11 @@ if [ ${#missing[@]} -gt 0 ]; then
   fi
 fi
 command -v cargo >/dev/null || { echo "setup: cargo not found: install Rust (https://rustup.rs)" >&2; exit 1; }
+# cargo-nextest runs the test binaries side by side, each test in its own process (make test).
+if ! cargo nextest --version >/dev/null 2>&1; then
+  echo "setup: installing cargo-nextest (cargo install --locked cargo-nextest)" >&2
+  cargo install --locked --quiet cargo-nextest
+fi
 
 # Python tools the end-to-end tests read the results with: h5py (HDF5) and vtk (VTK XML reader).
 # A virtual environment in .venv/ (git-ignored); nothing is installed when it is complete.

@@ -53,15 +53,17 @@ pub fn granular() -> &'static Path {
             return bin;
         }
         let target = profile_dir.parent().unwrap().to_path_buf();
-        let release = profile_dir.file_name().unwrap() == "release";
+        // The profile's directory is named for the profile, but for `dev`'s (`debug`).
+        let profile = match profile_dir.file_name().unwrap().to_str().unwrap() {
+            "debug" => "dev".to_string(),
+            name => name.to_string(),
+        };
         let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
         let mut cmd = Command::new(cargo);
         cmd.current_dir(root())
             .args(["build", "-q", "-p", "granular-cli", "--bin", "granular"])
+            .args(["--profile", &profile])
             .env("CARGO_TARGET_DIR", &target);
-        if release {
-            cmd.arg("--release");
-        }
         let st = cmd.status().expect("cargo build");
         assert!(st.success(), "building the granular binary failed");
         profile_dir.join("granular")

@@ -1,5 +1,6 @@
 //! Kill-and-resume: `granular run` is interrupted mid-stage (SIGKILL after a checkpoint, and
-//! Ctrl-C = SIGINT), `granular resume` continues, and the result is bitwise the same as an
+//! Ctrl-C = SIGINT, and SIGTERM, what a batch scheduler sends before its kill), `granular resume`
+//! continues, and the result is bitwise the same as an
 //! uninterrupted run: the same series.csv bytes, state hash and energies.
 
 #[path = "cli_common.rs"]
@@ -14,7 +15,9 @@ const SCENARIO: &str = "tests/good/resume_bed.toml";
 fn reference() -> &'static (String, serde_json::Value) {
     static R: std::sync::OnceLock<(String, serde_json::Value)> = std::sync::OnceLock::new();
     R.get_or_init(|| {
-        let out = scratch("resume-reference").join("run");
+        // One reference per process: cargo-nextest runs each test in its own process, side by
+        // side, and a shared directory would be removed under a run still writing it.
+        let out = scratch(&format!("resume-reference-{}", std::process::id())).join("run");
         let o = run(&["run", SCENARIO, "--out", out.to_str().unwrap(), "--quiet"]);
         assert_eq!(o.status.code(), Some(0), "{}", text(&o));
         read(&out)
@@ -76,7 +79,7 @@ fn interrupted_run(name: &str, signal: &str) -> std::path::PathBuf {
         "an interrupted run has no summary"
     );
     assert!(out.join("checkpoint.bin").exists());
-    if signal == "-INT" {
+    if signal == "-INT" || signal == "-TERM" {
         let mut err = String::new();
         std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut err).unwrap();
         assert!(err.contains("interrupted at step"), "{err}");
@@ -123,4 +126,12 @@ fn ctrl_c_writes_a_checkpoint_and_resume_continues_bitwise() {
     let o = run(&["run", SCENARIO, "--out", out.to_str().unwrap(), "--quiet"]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     assert!(text(&o).contains("already holds a run"));
+}
+
+/// Batch schedulers (SLURM, PBS) send SIGTERM before the kill: it checkpoints as Ctrl-C does
+/// and exits 1, and resume continues bitwise (issue 18; before, SIGTERM killed the run at once).
+#[test]
+fn sigterm_writes_a_checkpoint_and_resume_continues_bitwise() {
+    let out = interrupted_run("resume-term", "-TERM");
+    resume_and_compare(&out);
 }

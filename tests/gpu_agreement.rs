@@ -2,12 +2,13 @@
 //! flow is chaotic: trajectories computed in a different summation order (or in f32) part
 //! after a few hundred steps, so the comparison is statistical - packing height of the settled
 //! bed and the mean draft force over the push - and the energy ledger must close on every
-//! backend. The CI case has 1,000 disks; `cargo test --release --test gpu_agreement --
-//! --ignored` runs the 10,000-disk case (minutes on lavapipe).
+//! backend. The CI case has 400 disks settled for 6,000 steps of 4e-5 s and pushed for 2,250
+//! (18 mm); `make verify` (`--run-ignored all`) runs the 1,000-disk case (15,000 + 10,000 steps of
+//! 2e-5 s, minutes on lavapipe) and the 10,000-disk case.
 //!
 //! Tolerances, stated per quantity: settled packing height 1 %; mean draft force over the push
-//! 5 % for 1,000 disks (measured on lavapipe: f64 equal to the CPU's to the printed digits,
-//! f32 +1.8 %: the margin is for f32's chaotic divergence, which no bound predicts), 2 % for
+//! 5 % for 400 and 1,000 disks (measured on lavapipe at 1,000: f64 equal to the CPU's to the printed
+//! digits, f32 +1.8 %: the margin is for f32's chaotic divergence, which no bound predicts), 2 % for
 //! 10,000 (f64 measured equal; its f32 half not yet run to the end); ledger residual 1e-3 of
 //! the boundary work for f64, 2e-2 for f32 (energy sums accumulated in f32; measured 4.7e-4).
 
@@ -52,10 +53,11 @@ fn settle_and_push(backend: &mut dyn Backend, bed: &State, settle: u64, push: u6
     }
 }
 
-fn agreement(n: usize, width: f64, draft_tol: f64) {
+/// `n` disks rained into a box `width` wide, settled and pushed for the given numbers of steps
+/// of `dt`; the CPU, GPU f64 and GPU f32 results compared.
+fn agreement(n: usize, width: f64, dt: f64, (settle, push): (u64, u64), draft_tol: f64) {
     let mut bed = rained_bed(n, width, 0.002, 0.003, 0.3, 0.7, 5);
-    bed.params.time_step = TimeStep::Fixed(2e-5);
-    let (settle, push) = (15_000, 10_000);
+    bed.params.time_step = TimeStep::Fixed(dt);
     let mut results = Vec::new();
     for backend in backends().iter_mut() {
         let o = settle_and_push(backend.as_mut(), &bed, settle, push);
@@ -90,14 +92,23 @@ fn agreement(n: usize, width: f64, draft_tol: f64) {
 }
 
 #[test]
-fn gpu_settles_and_pushes_like_the_cpu_1k() {
-    agreement(1_000, 0.15, 0.05);
+fn gpu_settles_and_pushes_like_the_cpu_400() {
+    // 4e-5 s is a tenth of the smallest disk's sqrt(m / kn) = 4.4e-4 s: the 0.24 s settle and
+    // the 18 mm push in half the steps of 2e-5 s (lavapipe's cost is per step; the ledger's
+    // O(dt^2) residual four times larger, still under its tolerance: measured below).
+    agreement(400, 0.1, 4e-5, (6_000, 2_250), 0.05);
 }
 
 #[test]
-#[ignore = "10,000 disks: minutes on lavapipe; run with --ignored"]
+#[ignore = "1,000 disks: minutes on lavapipe; make verify runs it"]
+fn gpu_settles_and_pushes_like_the_cpu_1k() {
+    agreement(1_000, 0.15, 2e-5, (15_000, 10_000), 0.05);
+}
+
+#[test]
+#[ignore = "10,000 disks: an hour on lavapipe; make verify runs it"]
 fn gpu_settles_and_pushes_like_the_cpu_10k() {
-    agreement(10_000, 0.5, 0.02);
+    agreement(10_000, 0.5, 2e-5, (15_000, 10_000), 0.02);
 }
 
 /// The GPU backend is deterministic run to run (rows sorted by partner, fixed reduction trees,

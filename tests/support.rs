@@ -17,6 +17,65 @@ pub fn backends() -> Vec<Box<dyn Backend>> {
     list
 }
 
+/// How long a verification case runs. The closed forms hold at any size: `Full` is the case as
+/// first derived, `Short` the same case with fewer or coarser steps, sized for a software
+/// rasteriser (Mesa's lavapipe in CI, where every step is several dispatches on the CPU) and
+/// checked against the same tolerances.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Size {
+    /// The case as derived (the CPU always runs it; the GPU under `make verify`).
+    Full,
+    /// The case shortened for the GPU in CI; the CPU runs it too, so that the shorter case is
+    /// proven against the same tolerances on the reference backend.
+    Short,
+}
+
+impl Size {
+    /// `full` for the full case, `short` for the short one.
+    pub fn pick<T>(self, full: T, short: T) -> T {
+        match self {
+            Size::Full => full,
+            Size::Short => short,
+        }
+    }
+}
+
+/// `make verify` (`GRANULAR_VERIFY=full`): the GPU runs the full cases too.
+pub fn full_verification() -> bool {
+    std::env::var("GRANULAR_VERIFY").is_ok_and(|v| v == "full")
+}
+
+/// The backends under test, each with the sizes it runs: the CPU at both sizes, the GPU short
+/// (and full as well under `make verify`).
+pub fn sized_backends() -> Vec<(Box<dyn Backend>, Size)> {
+    let mut list: Vec<(Box<dyn Backend>, Size)> = Vec::new();
+    for size in [Size::Full, Size::Short] {
+        list.push((Box::new(CpuBackend::new(1).expect("thread pool")), size));
+    }
+    for precision in [GpuPrecision::F64, GpuPrecision::F32] {
+        let sizes: &[Size] = if full_verification() {
+            &[Size::Full, Size::Short]
+        } else {
+            &[Size::Short]
+        };
+        for &size in sizes {
+            if let Some(gpu) = gpu_backend(precision) {
+                list.push((Box::new(gpu), size));
+            }
+        }
+    }
+    list
+}
+
+/// A backend's name, precision and case size, for messages.
+pub fn label(backend: &dyn Backend, size: Size) -> String {
+    format!(
+        "{} {:?} {size:?}",
+        backend.name(),
+        backend.capabilities().precision
+    )
+}
+
 /// A GPU backend of the given precision, or `None` (outside CI) when there is no adapter.
 pub fn gpu_backend(precision: GpuPrecision) -> Option<GpuBackend> {
     let options = GpuOptions {

@@ -3,6 +3,11 @@
 //! restitution exp(-pi beta / sqrt(1 - beta^2)) for a dashpot of ratio beta;
 //! sqrt((1 - alpha) / (1 + alpha)) for PFC local damping alpha (derived below);
 //! tangential restitution and spin from impulse theory for an oblique impact in gross sliding.
+//!
+//! Sizes: the full cases resolve the contact period with 2,000-4,000 steps; the short ones, which
+//! the GPU runs in CI (a download every step), with a quarter of them (500-1,000: the duration is
+//! counted in steps, so 1 % needs more than 100; the leapfrog's restitution error is O((w dt)^2)),
+//! against the same 1 % tolerances.
 
 use granular_core::prelude::*;
 use granular_tests::*;
@@ -136,28 +141,33 @@ fn disk_mass() -> f64 {
 fn two_disk_elastic_impact_matches_the_spring_solution() {
     let m_eff = disk_mass() / 2.0;
     let period = PI * (m_eff / KN).sqrt();
-    for backend in backends().iter_mut() {
-        let r = two_disk_impact(backend.as_mut(), 0.0, period / 2000.0);
+    for (backend, size) in sized_backends().iter_mut() {
+        let name = label(backend.as_ref(), *size);
+        let r = two_disk_impact(backend.as_mut(), 0.0, period / size.pick(2000.0, 500.0));
         let overlap = 1.0 * (m_eff / KN).sqrt();
         assert!(
             rel(r.duration, period) < 0.01,
-            "duration {} vs {}",
+            "{name}: duration {} vs {}",
             r.duration,
             period
         );
         assert!(
             rel(r.peak_overlap, overlap) < 0.01,
-            "overlap {} vs {}",
+            "{name}: overlap {} vs {}",
             r.peak_overlap,
             overlap
         );
         assert!(
             rel(r.peak_force, KN * overlap) < 0.01,
-            "force {} vs {}",
+            "{name}: force {} vs {}",
             r.peak_force,
             KN * overlap
         );
-        assert!(rel(r.restitution, 1.0) < 0.01, "e = {}", r.restitution);
+        assert!(
+            rel(r.restitution, 1.0) < 0.01,
+            "{name}: e = {}",
+            r.restitution
+        );
     }
 }
 
@@ -165,18 +175,20 @@ fn two_disk_elastic_impact_matches_the_spring_solution() {
 fn disk_wall_elastic_impact_matches_the_spring_solution() {
     let m = disk_mass();
     let period = PI * (m / KN).sqrt();
-    for backend in backends().iter_mut() {
-        let r = disk_wall_impact(backend.as_mut(), 0.0, 0.0, period / 2000.0);
+    for (backend, size) in sized_backends().iter_mut() {
+        let name = label(backend.as_ref(), *size);
+        let dt = period / size.pick(2000.0, 500.0);
+        let r = disk_wall_impact(backend.as_mut(), 0.0, 0.0, dt);
         let overlap = (m / KN).sqrt();
         assert!(
             rel(r.duration, period) < 0.01,
-            "duration {} vs {}",
+            "{name}: duration {} vs {}",
             r.duration,
             period
         );
-        assert!(rel(r.peak_overlap, overlap) < 0.01);
-        assert!(rel(r.peak_force, KN * overlap) < 0.01);
-        assert!(rel(r.restitution, 1.0) < 0.01);
+        assert!(rel(r.peak_overlap, overlap) < 0.01, "{name}");
+        assert!(rel(r.peak_force, KN * overlap) < 0.01, "{name}");
+        assert!(rel(r.restitution, 1.0) < 0.01, "{name}");
     }
 }
 
@@ -186,17 +198,19 @@ fn viscous_dashpot_gives_the_restitution_of_its_damping_ratio() {
     let period = PI * (m_eff / KN).sqrt();
     for beta in [0.1, 0.3, 0.6] {
         let expected = (-PI * beta / (1.0f64 - beta * beta).sqrt()).exp();
-        for backend in backends().iter_mut() {
-            let r = two_disk_impact(backend.as_mut(), beta, period / 4000.0);
+        for (backend, size) in sized_backends().iter_mut() {
+            let name = label(backend.as_ref(), *size);
+            let dt = period / size.pick(4000.0, 1000.0);
+            let r = two_disk_impact(backend.as_mut(), beta, dt);
             assert!(
                 rel(r.restitution, expected) < 0.01,
-                "beta {beta}: e = {} vs {expected}",
+                "{name}: beta {beta}: e = {} vs {expected}",
                 r.restitution
             );
-            let wall = disk_wall_impact(backend.as_mut(), beta, 0.0, period / 4000.0);
+            let wall = disk_wall_impact(backend.as_mut(), beta, 0.0, dt);
             assert!(
                 rel(wall.restitution, expected) < 0.01,
-                "wall, beta {beta}: e = {}",
+                "{name}: wall, beta {beta}: e = {}",
                 wall.restitution
             );
         }
@@ -217,16 +231,18 @@ fn local_damping_gives_the_restitution_derived_from_it() {
             * PI
             * (m / KN).sqrt()
             * (1.0 / (1.0 + alpha as f64).sqrt() + 1.0 / (1.0 - alpha as f64).sqrt());
-        for backend in backends().iter_mut() {
-            let r = disk_wall_impact(backend.as_mut(), 0.0, alpha, PI * (m / KN).sqrt() / 4000.0);
+        for (backend, size) in sized_backends().iter_mut() {
+            let name = label(backend.as_ref(), *size);
+            let dt = PI * (m / KN).sqrt() / size.pick(4000.0, 1000.0);
+            let r = disk_wall_impact(backend.as_mut(), 0.0, alpha, dt);
             assert!(
                 rel(r.restitution, e) < 0.01,
-                "alpha {alpha}: e = {} vs {e}",
+                "{name}: alpha {alpha}: e = {} vs {e}",
                 r.restitution
             );
             assert!(
                 rel(r.duration, duration) < 0.01,
-                "alpha {alpha}: T = {} vs {duration}",
+                "{name}: alpha {alpha}: T = {} vs {duration}",
                 r.duration
             );
         }
@@ -243,8 +259,11 @@ fn oblique_impact_in_gross_sliding_matches_impulse_theory() {
     let (vn, vt, mu) = (0.2, 1.0, 0.1);
     let kn = 1e7;
     let m = disk_mass();
-    let dt = PI * (m / kn).sqrt() / 4000.0;
-    for backend in backends().iter_mut() {
+    for (backend, size) in sized_backends().iter_mut() {
+        let name = label(backend.as_ref(), *size);
+        // Steps per contact duration; the run lasts two contact durations.
+        let resolution = size.pick(4000.0, 1000.0);
+        let dt = PI * (m / kn).sqrt() / resolution;
         let mut state = state_with(quiet_params(dt), grain(kn, kn, mu, 0.0, 0.0), mu);
         add_floor(&mut state, 10.0);
         let g = state.materials.id("grain").unwrap();
@@ -260,21 +279,21 @@ fn oblique_impact_in_gross_sliding_matches_impulse_theory() {
             .unwrap();
         state.particles.bodies.vel[a] = Vec2::new(vt, -vn);
         backend.upload(&state).unwrap();
-        backend.step(8000).unwrap();
+        backend.step((2.0 * resolution) as u64).unwrap();
         backend.download(&mut state).unwrap();
         let b = &state.particles.bodies;
-        assert!(b.pos[a].y > R, "the disk has left the wall");
+        assert!(b.pos[a].y > R, "{name}: the disk has left the wall");
         let vt_after = vt - mu * 2.0 * vn;
         let omega_after = -2.0 * mu * 2.0 * vn / R;
-        assert!(rel(b.vel[a].y, vn) < 0.01, "vn' = {}", b.vel[a].y);
+        assert!(rel(b.vel[a].y, vn) < 0.01, "{name}: vn' = {}", b.vel[a].y);
         assert!(
             rel(b.vel[a].x, vt_after) < 0.01,
-            "vt' = {} vs {vt_after}",
+            "{name}: vt' = {} vs {vt_after}",
             b.vel[a].x
         );
         assert!(
             rel(b.omega[a], omega_after) < 0.01,
-            "omega' = {} vs {omega_after}",
+            "{name}: omega' = {} vs {omega_after}",
             b.omega[a]
         );
     }

@@ -11,7 +11,7 @@
 
 use crate::output::{self, Frame};
 use crate::plot::{line_plot, palette, scene_plot, Layer, Series};
-use granular_cli::scenario::{self, AnalysisSpec, Scenario, ToolKind};
+use crate::scenario::{self, AnalysisSpec, Scenario, ToolKind};
 use granular_core::backend::tool_loads_of;
 use granular_core::math::Vec2;
 use granular_core::state::State;

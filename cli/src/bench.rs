@@ -12,8 +12,8 @@ pub struct BenchArgs {
     /// The standard system: settle-10k, settle-100k or settle-1m.
     #[arg(long, default_value = "settle-10k")]
     preset: String,
-    /// Worker threads (0: one per core).
-    #[arg(long, default_value_t = 1)]
+    /// Worker threads (0: one per core; at most 1024).
+    #[arg(long, default_value_t = 1, value_parser = crate::runner::threads_parser())]
     threads: usize,
     /// Backend: cpu (gpu comes with the GPU backend).
     #[arg(long, default_value = "cpu")]
@@ -42,6 +42,7 @@ pub struct BenchArgs {
     json: bool,
 }
 
+/// `granular bench`: time the chosen preset and print particle-steps per second.
 pub fn run(args: &BenchArgs) -> Result<(), CliError> {
     let n = preset_particles(&args.preset)?;
     if args.backend != "cpu" && args.backend != "gpu" {

@@ -1,7 +1,7 @@
 //! Turns a validated scenario into an engine [`State`]: materials and pairs, walls, particles.
 //! Errors of the engine while building are reported at the scenario entry being built.
 
-use granular_cli::scenario::{self, root, KeyPath, Scenario, SizeSpec};
+use crate::scenario::{self, root, KeyPath, Scenario, SizeSpec};
 use granular_core::body::ClumpTemplate;
 use granular_core::contact::{LawKind, Material, MaterialTable, PairOverride};
 use granular_core::generate::{lattice_fill, rain_fill, Grain, RainFill, SizeDistribution};
@@ -483,7 +483,7 @@ mod tests {
         let text = std::fs::read_to_string(file).unwrap();
         assert!(text.contains("sort_bodies = true"));
         let build = |text: &str| {
-            let scenario = granular_cli::scenario::parse("all_features.toml", text).unwrap();
+            let scenario = crate::scenario::parse("all_features.toml", text).unwrap();
             build_state(&scenario).unwrap()
         };
         let sorted = build(&text);

@@ -11,8 +11,8 @@
 use crate::output;
 use crate::plot::{line_plot, palette, Series};
 use crate::runner::load_scenario;
+use crate::scenario::{BladeSection, Scenario};
 use crate::CliError;
-use granular_cli::scenario::{BladeSection, Scenario};
 use soil_mech::{Method, SoilParams};
 use std::path::{Path, PathBuf};
 
@@ -441,7 +441,7 @@ fn compare_bucket(
         .sum();
     let (ew, body, fpw) = (d(2), d(3), d(4));
     let vx = x_fill / (cols[5][last] - cols[5][i0]);
-    let spec = granular_cli::scenario::bucket_spec(b);
+    let spec = crate::scenario::bucket_spec(b);
     let beta = crate::build::rig_tilt(s).to_degrees();
     let g = crate::build::gravity(s).norm();
     let params = soil_mech::BucketEnergyParams {

@@ -2,18 +2,8 @@
 //! predictions. Bad input exits with code 2 and a message naming the key, the value and what was
 //! expected; failures of a run exit with code 1.
 
-mod analyse;
-mod bench;
-mod build;
-mod compare;
-mod inspect;
-mod output;
-mod plot;
-mod runner;
-mod soil;
-mod stepper;
-
 use clap::{Parser, Subcommand};
+use granular_cli::{analyse, bench, compare, inspect, runner, soil, CliError};
 use std::process::ExitCode;
 
 /// The granular command-line tool.
@@ -52,28 +42,21 @@ enum Command {
     Compare(compare::CompareArgs),
 }
 
-/// An error of a command: bad input (exit 2) or a failure while running (exit 1).
-#[derive(Debug)]
-pub enum CliError {
-    /// The user's input is invalid.
-    Input(String),
-    /// Something failed while running.
-    Run(String),
+/// How `println!` panics when standard output fails (std's message): a closed pipe
+/// (`granular check ... | head -1`) or a full device (`> /dev/full`).
+const STDOUT_FAILED: &str = "failed printing to stdout";
+
+/// The text of a panic's payload.
+fn panic_text(payload: &(dyn std::any::Any + Send)) -> &str {
+    payload
+        .downcast_ref::<String>()
+        .map(String::as_str)
+        .or_else(|| payload.downcast_ref::<&str>().copied())
+        .unwrap_or("")
 }
 
-impl From<granular_core::error::GranularError> for CliError {
-    fn from(e: granular_core::error::GranularError) -> Self {
-        use granular_core::error::GranularError as G;
-        match e {
-            G::InvalidParameter { .. } | G::Unknown { .. } => CliError::Input(e.to_string()),
-            _ => CliError::Run(e.to_string()),
-        }
-    }
-}
-
-fn main() -> ExitCode {
-    let cli = Cli::parse();
-    let result = match cli.command {
+fn dispatch(command: Command) -> Result<(), CliError> {
+    match command {
         Command::Bench(args) => bench::run(&args),
         Command::Soil(args) => soil::run(&args).map_err(|e| CliError::Input(e.to_string())),
         Command::Check(args) => runner::check(&args),
@@ -82,7 +65,39 @@ fn main() -> ExitCode {
         Command::Inspect(args) => inspect::run(&args),
         Command::Compare(args) => compare::run(&args),
         Command::Analyse(args) => analyse::run(&args),
-    };
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    // A failed write to stdout is an outcome, not a crash: no panic message for it.
+    let default_hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        if !panic_text(info.payload()).starts_with(STDOUT_FAILED) {
+            default_hook(info);
+        }
+    }));
+    let result =
+        match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| dispatch(cli.command))) {
+            Ok(result) => result,
+            Err(payload) => {
+                let text = panic_text(&*payload);
+                if !text.starts_with(STDOUT_FAILED) {
+                    std::panic::resume_unwind(payload);
+                }
+                // The reader has gone (`| head`): end quietly with the status a process killed by
+                // SIGPIPE has, as Unix tools do.
+                if text.contains("Broken pipe") {
+                    return ExitCode::from(141);
+                }
+                let reason = text
+                    .trim_start_matches(STDOUT_FAILED)
+                    .trim_start_matches(": ");
+                Err(CliError::Run(format!(
+                    "writing to standard output: {reason}"
+                )))
+            }
+        };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(CliError::Input(m)) => {

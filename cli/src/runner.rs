@@ -7,9 +7,9 @@
 
 use crate::build::{self, build_state};
 use crate::output::{self, Frame};
+use crate::scenario::{self, Scenario};
 use crate::stepper::Stepper;
 use crate::CliError;
-use granular_cli::scenario::{self, Scenario};
 use granular_core::backend::{tool_loads_of, Backend};
 use granular_core::checkpoint;
 use granular_core::measure::{
@@ -44,8 +44,8 @@ pub struct RunArgs {
     /// Output directory (default: output.dir of the scenario, else runs/<scenario name>).
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Worker threads (default: simulation.threads; 0: one per core).
-    #[arg(long)]
+    /// Worker threads (default: simulation.threads; 0: one per core; at most 1024).
+    #[arg(long, value_parser = threads_parser())]
     threads: Option<usize>,
     /// Backend: cpu or gpu (default: simulation.backend).
     #[arg(long)]
@@ -66,8 +66,8 @@ pub struct RunArgs {
 pub struct ResumeArgs {
     /// Run directory.
     dir: PathBuf,
-    /// Worker threads (default: simulation.threads).
-    #[arg(long)]
+    /// Worker threads (default: simulation.threads; at most 1024).
+    #[arg(long, value_parser = threads_parser())]
     threads: Option<usize>,
     /// No progress bar.
     #[arg(long)]
@@ -847,7 +847,7 @@ fn drive(sess: &Session, cpu: &mut Stepper, p: &mut Progress) -> Result<bool, Cl
 /// state when there are some, so that a GPU run re-uploads only then).
 fn remove_excess(
     s: &Scenario,
-    cd: &granular_cli::scenario::ConstantDepthSpec,
+    cd: &crate::scenario::ConstantDepthSpec,
     cpu: &mut Stepper,
     log: &mut RemovalLog,
 ) -> Result<(), CliError> {
@@ -872,7 +872,7 @@ fn remove_excess(
 
 /// Sets the side-panel friction of `[side_friction]` as the bodies' applied loads.
 fn apply_side_friction(
-    sf: &granular_cli::scenario::SideFrictionSpec,
+    sf: &crate::scenario::SideFrictionSpec,
     state: &mut State,
 ) -> Result<(), CliError> {
     use rig::side_friction::{SidePanelFriction, VerticalStress};
@@ -1069,6 +1069,11 @@ fn finish(sess: &Session, cpu: &mut Stepper, p: &mut Progress) -> Result<(), Cli
         }
     }
     Ok(())
+}
+
+/// `--threads`: 0 (one per core) to `scenario::MAX_THREADS`, refused by clap (exit 2) beyond.
+pub fn threads_parser() -> clap::builder::RangedU64ValueParser<usize> {
+    clap::builder::RangedU64ValueParser::<usize>::new().range(0..=scenario::MAX_THREADS as u64)
 }
 
 fn install_ctrlc() {

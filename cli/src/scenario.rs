@@ -1023,7 +1023,8 @@ fn unique<'a>(
     names: impl Iterator<Item = &'a str>,
     what: &str,
 ) -> Result<(), Invalid> {
-    let mut seen: Vec<&str> = Vec::new();
+    // A set: a file may hold 100,000 named entries (a list's `contains` made that quadratic).
+    let mut seen: std::collections::HashSet<&str> = std::collections::HashSet::new();
     for (i, n) in names.enumerate() {
         if n.is_empty() {
             return bad(
@@ -1032,13 +1033,12 @@ fn unique<'a>(
             );
         }
         ident(path.i(i).k("name"), n)?;
-        if seen.contains(&n) {
+        if !seen.insert(n) {
             return bad(
                 path.i(i).k("name"),
                 format!("\"{n}\" is used twice: expected unique {what} names"),
             );
         }
-        seen.push(n);
     }
     Ok(())
 }
@@ -1066,6 +1066,52 @@ fn region(path: KeyPath, r: [[f64; 2]; 2]) -> Result<(), Invalid> {
             path,
             "expected [[x0, y0], [x1, y1]] with x1 > x0 and y1 > y0",
         );
+    }
+    Ok(())
+}
+
+/// The most worker threads a scenario or `--threads` may ask for (more only waits on each
+/// other, and 10^9 hung spawning them).
+pub const MAX_THREADS: usize = 1024;
+
+/// Hexagonal packing, the densest of equal disks: pi / (2 sqrt 3).
+const DENSEST_PACKING: f64 = 0.9069;
+
+/// More rained grains than the region can hold, even at the densest packing of the smallest
+/// grain's footprint, are refused before anything is allocated (10^12 aborted on allocation).
+/// A clump's footprint is bounded below by its largest disk's.
+fn grains_fit(
+    path: KeyPath,
+    count: usize,
+    g: &ParticleSpec,
+    clumps: &[ClumpSpec],
+) -> Result<(), Invalid> {
+    let radius = match (&g.radius, &g.clump, &g.scale) {
+        (Some(r), _, _) => r.min,
+        (None, Some(name), Some(scale)) => {
+            let largest = clumps
+                .iter()
+                .find(|c| &c.name == name)
+                .map(|c| c.disks.iter().map(|d| d[2]).fold(0.0, f64::max))
+                .unwrap_or(0.0);
+            largest * scale.min
+        }
+        _ => return Ok(()),
+    };
+    let [[x0, y0], [x1, y1]] = g.region;
+    let area = (x1 - x0).abs() * (y1 - y0).abs();
+    let footprint = std::f64::consts::PI * radius * radius;
+    if footprint > 0.0 {
+        let most = (DENSEST_PACKING * area / footprint).floor();
+        if count as f64 > most {
+            return bad(
+                path,
+                format!(
+                    "{count} is invalid: at most {most} grains of the smallest size fit in the \
+                     region at the densest packing (solid fraction 0.9069)"
+                ),
+            );
+        }
     }
     Ok(())
 }
@@ -1210,6 +1256,15 @@ pub fn validate(s: &Scenario) -> Result<(), Invalid> {
         sim.gravity_magnitude,
         "gravity_magnitude",
     )?;
+    if sim.threads > MAX_THREADS {
+        return bad(
+            p.k("threads"),
+            format!(
+                "{} is invalid: expected 0 (one per core) to {MAX_THREADS} worker threads",
+                sim.threads
+            ),
+        );
+    }
     one_of(p.k("backend"), &sim.backend, &["cpu", "gpu"])?;
     one_of(p.k("precision"), &sim.precision, &["f32", "f64"])?;
     if let Some(skin) = sim.skin {
@@ -1461,7 +1516,11 @@ pub fn validate(s: &Scenario) -> Result<(), Invalid> {
                 )
             }
             (Some(0), None) => return bad(p.k("count"), "0 is invalid: expected at least 1 grain"),
-            (Some(_), None) => {}
+            (Some(n), None) => {
+                if g.method == "rain" {
+                    grains_fit(p.k("count"), n, g, &s.clumps)?;
+                }
+            }
             (None, Some(f)) => {
                 if !(f > 0.0 && f < 0.9069) {
                     return bad(p.k("solid_fraction"), format!("{f} is invalid: expected 0 < solid_fraction < 0.9069 (hexagonal packing)"));

@@ -52,7 +52,7 @@ pub enum SoilCmd {
         #[command(flatten)]
         p: ParamArgs,
         /// Blade height H [m].
-        #[arg(long, default_value_t = 0.5)]
+        #[arg(long, allow_negative_numbers = true, default_value_t = 0.5)]
         blade_height: f64,
         /// Output directory.
         #[arg(long, default_value = "soil-chart")]
@@ -76,40 +76,40 @@ pub enum SoilCmd {
 #[derive(clap::Args, Debug, Clone)]
 pub struct ParamArgs {
     /// Internal friction angle [deg].
-    #[arg(long, default_value_t = 26.4)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 26.4)]
     pub phi: f64,
     /// Blade-material friction angle [deg].
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 0.0)]
     pub delta: f64,
     /// Rake angle from the horizontal [deg] (90 = vertical).
-    #[arg(long, default_value_t = 90.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 90.0)]
     pub alpha: f64,
     /// Immersed depth h [m].
-    #[arg(long, default_value_t = 0.2)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 0.2)]
     pub depth: f64,
     /// Blade width B [m].
-    #[arg(long, default_value_t = 0.2)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 0.2)]
     pub width: f64,
     /// Bulk density [kg/m^3].
-    #[arg(long, default_value_t = 778.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 778.0)]
     pub density: f64,
     /// Cohesion c [Pa].
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 0.0)]
     pub cohesion: f64,
     /// Adhesion ca [Pa].
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 0.0)]
     pub adhesion: f64,
     /// Surcharge q [Pa].
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 0.0)]
     pub surcharge: f64,
     /// Blade speed V [m/s].
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 0.0)]
     pub velocity: f64,
     /// Heave G [m] (Perumpral).
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 0.0)]
     pub heave: f64,
     /// Lateral coefficient K (Perumpral; default 1 - sin(phi)).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub k: Option<f64>,
     /// Print JSON instead of text.
     #[arg(long)]
@@ -216,9 +216,32 @@ fn write_atomic(path: &Path, text: &str) -> Result<(), SoilCliError> {
     std::fs::rename(&tmp, path).map_err(io_err(path))
 }
 
+impl SoilCmd {
+    /// The blade and material parameters of the sub-command.
+    fn param_args(&self) -> &ParamArgs {
+        match self {
+            SoilCmd::Rankine(a)
+            | SoilCmd::Coulomb(a)
+            | SoilCmd::Perumpral(a)
+            | SoilCmd::Logspiral(a)
+            | SoilCmd::Characteristics(a)
+            | SoilCmd::Dynamic(a) => a,
+            SoilCmd::OptimumRake { p, .. }
+            | SoilCmd::Chart { p, .. }
+            | SoilCmd::SlipLines { p, .. } => p,
+        }
+    }
+}
+
+/// The widest rake angle any method takes [deg]; each method checks its own range again.
+const ALPHA_MAX_DEG: f64 = 180.0;
+
 /// Run `granular soil ...`.
 pub fn run(args: &SoilArgs) -> Result<(), SoilCliError> {
     use serde_json::{json, Map};
+    // Every value is checked before anything is computed, also those a sweep (chart,
+    // optimum-rake) replaces, so that `--alpha 0` or `--phi=NaN` is an error, not 30 s of work.
+    args.cmd.param_args().params().validate(ALPHA_MAX_DEG)?;
     match &args.cmd {
         SoilCmd::Rankine(a) => print_force(&soil_mech::rankine(&a.params())?, a.json, Map::new()),
         SoilCmd::Coulomb(a) => {
