@@ -153,7 +153,9 @@ fn gpu_runs_are_deterministic_and_survive_a_round_trip_through_the_host() {
 /// A servo-controlled lid (the shear box's and oedometer's wall) on every backend: the GPU's
 /// wall stage (reduced contact stiffness, servo gain, clamped speed) follows the CPU's - to
 /// round-off in f64 (1e-6), within 2 % in f32 (whose bed rearranges differently under the
-/// lid: 0.8 % in height measured) - and holds the target stress within 5 %.
+/// lid: 0.8 % in height measured) - and holds the target stress within 5 %. The full case
+/// runs the lid for 20,000 steps, the short one (the GPU's in CI) for 12,000; each GPU run is
+/// compared with the CPU run of its size.
 #[test]
 fn gpu_servo_lid_follows_the_cpu() {
     let mut bed = rained_bed(150, 0.08, 0.002, 0.003, 0.5, 0.7, 4);
@@ -162,24 +164,25 @@ fn gpu_servo_lid_follows_the_cpu() {
     let target = 2000.0;
     add_servo_lid(&mut state, 0.08, target);
     let mut results = Vec::new();
-    for backend in backends().iter_mut() {
+    for (backend, size) in sized_backends().iter_mut() {
+        let name = label(backend.as_ref(), *size);
         backend.upload(&state).unwrap();
-        backend.step(20_000).unwrap();
+        backend.step(size.pick(20_000, 12_000)).unwrap();
         let loads = backend.tool_loads().unwrap();
         let stress = -loads[1].force.y / 0.08;
         let y = loads[1].position.y;
-        eprintln!("{}: lid stress {stress} Pa at y = {y}", backend.name());
-        assert!(rel(stress, target) < 0.05, "{}: {stress}", backend.name());
-        results.push((
-            backend.name(),
-            tolerance(backend.as_ref(), 1e-6, 2e-2),
-            stress,
-            y,
-        ));
+        eprintln!("{name}: lid stress {stress} Pa at y = {y}");
+        assert!(rel(stress, target) < 0.05, "{name}: {stress}");
+        let reference = backend.name() == "cpu";
+        let tol = tolerance(backend.as_ref(), 1e-6, 2e-2);
+        results.push((name, *size, reference, tol, stress, y));
     }
-    let (_, _, s0, y0) = results[0];
-    for &(name, tol, s, y) in &results[1..] {
-        assert!(rel(s, s0) < tol, "{name}: stress {s} vs cpu {s0}");
-        assert!(rel(y, y0) < tol, "{name}: lid at {y} vs cpu {y0}");
+    for (name, size, _, tol, s, y) in results.iter().filter(|r| !r.2) {
+        let (_, _, _, _, s0, y0) = results
+            .iter()
+            .find(|r| r.2 && r.1 == *size)
+            .expect("the CPU runs every size");
+        assert!(rel(*s, *s0) < *tol, "{name}: stress {s} vs cpu {s0}");
+        assert!(rel(*y, *y0) < *tol, "{name}: lid at {y} vs cpu {y0}");
     }
 }
