@@ -135,3 +135,288 @@ fn sigterm_writes_a_checkpoint_and_resume_continues_bitwise() {
     let out = interrupted_run("resume-term", "-TERM");
     resume_and_compare(&out);
 }
+
+/// A user's files are never deleted (issue 18: `run` into a directory without a checkpoint
+/// removed `plots/`, `frames/` and `summary.json` whatever they held, exit 0). Without `--force`
+/// a non-empty directory that holds no run is refused (exit 2) and left as it was; with
+/// `--force` only the files a run writes are replaced: the user's figure, photo and notes stay.
+#[test]
+fn a_users_files_in_the_output_directory_are_never_deleted() {
+    let out = scratch("users-files").join("run");
+    let mine = [
+        ("plots/figure.png", "my figure"),
+        ("frames/photo_00001.jpg", "my photo"),
+        ("notes.txt", "my notes"),
+        ("summary.json", "{\"mine\": true}"),
+    ];
+    for (name, text) in mine {
+        let p = out.join(name);
+        std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+        std::fs::write(&p, text).unwrap();
+    }
+    let o = run(&[
+        "run",
+        "tests/good/tiny_push.toml",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    let t = text(&o);
+    assert_eq!(o.status.code(), Some(2), "{t}");
+    assert!(t.contains("is not empty and holds no run"), "{t}");
+    for (name, text) in mine {
+        assert_eq!(
+            std::fs::read_to_string(out.join(name)).unwrap(),
+            text,
+            "{name}"
+        );
+    }
+    let o = run(&[
+        "run",
+        "tests/good/tiny_push.toml",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+        "--force",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    for (name, text) in &mine[..3] {
+        assert_eq!(
+            &std::fs::read_to_string(out.join(name)).unwrap(),
+            text,
+            "{name} kept"
+        );
+    }
+    let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    assert!(
+        summary.contains("state_hash"),
+        "the run's summary replaced the file of that name"
+    );
+    // A second --force run replaces the first run's files, and only those.
+    let entries = |d: &Path| std::fs::read_dir(d).unwrap().flatten().count();
+    let first_plots = entries(&out.join("plots"));
+    let o = run(&[
+        "run",
+        "tests/good/tiny_push.toml",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+        "--force",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    assert_eq!(
+        entries(&out.join("plots")),
+        first_plots,
+        "the same plots, none left over or lost"
+    );
+    for (name, text) in &mine[..3] {
+        assert_eq!(
+            &std::fs::read_to_string(out.join(name)).unwrap(),
+            text,
+            "{name} kept"
+        );
+    }
+}
+
+/// One run per output directory (issue 18: two runs started together into one `--out` both
+/// exited 0 and left a directory that mixed them). While a run holds `granular.lock`, a second
+/// `run --force` or a `resume` there is refused, exit 2, naming the holder; once the holder is
+/// killed (SIGKILL leaves its lock behind), `resume` takes the stale lock over with a message and
+/// finishes bitwise as the uninterrupted run.
+#[test]
+fn one_run_per_output_directory_and_a_stale_lock_is_taken_over() {
+    let out = scratch("locked").join("run");
+    let dir = out.to_str().unwrap();
+    let mut first = Command::new(granular())
+        .current_dir(root())
+        .args(["run", SCENARIO, "--out", dir, "--quiet", "--threads", "1"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    while !std::fs::read_to_string(out.join("series.csv")).is_ok_and(|s| s.lines().count() > 5) {
+        assert!(
+            first.try_wait().unwrap().is_none(),
+            "the first run ended too soon"
+        );
+        assert!(
+            t0.elapsed() < Duration::from_secs(60),
+            "the first run wrote nothing"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let holder = format!("in use by granular process {}", first.id());
+    for args in [
+        vec!["run", SCENARIO, "--out", dir, "--quiet", "--force"],
+        vec!["resume", dir, "--quiet"],
+    ] {
+        let o = run(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", text(&o));
+        assert!(text(&o).contains(&holder), "{args:?}: {}", text(&o));
+    }
+    let pid = first.id();
+    first.kill().unwrap();
+    first.wait().unwrap();
+    assert!(
+        out.join("granular.lock").exists(),
+        "SIGKILL leaves the lock"
+    );
+    let o = run(&["resume", dir, "--threads", "1"]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    assert!(
+        text(&o).contains(&format!("taking over"))
+            && text(&o).contains(&format!("process {pid}, which no longer runs")),
+        "{}",
+        text(&o)
+    );
+    assert!(!out.join("granular.lock").exists(), "released at the end");
+    let (csv, summary) = read(&out);
+    let (ref_csv, ref_summary) = reference();
+    assert_eq!(
+        &csv, ref_csv,
+        "series.csv differs from the uninterrupted run"
+    );
+    assert_eq!(summary["state_hash"], ref_summary["state_hash"]);
+}
+
+/// A damaged checkpoint is a clear error, exit 2 (issue 18: one flipped byte in
+/// `checkpoint.bin` was resumed with exit 0 and a different result, or panicked in the pair
+/// batch, or was reported as an instability). Bytes flipped across the file - the format tag,
+/// the progress, the state, the checksum - are each refused, and the intact file still resumes.
+#[test]
+fn a_damaged_checkpoint_is_refused_and_never_resumed() {
+    let out = interrupted_run("resume-damaged", "-KILL");
+    let path = out.join("checkpoint.bin");
+    let intact = std::fs::read(&path).unwrap();
+    let n = intact.len();
+    let positions = [
+        0,
+        5,
+        9,
+        16,
+        40,
+        n / 4,
+        n / 3,
+        n / 2,
+        2 * n / 3,
+        n - 40,
+        n - 5,
+        n - 1,
+    ];
+    for k in positions {
+        let mut bad = intact.clone();
+        bad[k] ^= 0x10;
+        std::fs::write(&path, &bad).unwrap();
+        let o = run(&["resume", out.to_str().unwrap(), "--quiet"]);
+        let t = text(&o);
+        assert_eq!(o.status.code(), Some(2), "byte {k} of {n}: {t}");
+        assert!(!t.contains("panicked"), "byte {k}: {t}");
+        assert!(
+            t.contains("the checkpoint is damaged") || t.contains("not a granular run checkpoint"),
+            "byte {k}: {t}"
+        );
+    }
+    std::fs::write(&path, &intact[..n - 100]).unwrap();
+    let o = run(&["resume", out.to_str().unwrap(), "--quiet"]);
+    assert_eq!(o.status.code(), Some(2), "cut short: {}", text(&o));
+    std::fs::write(&path, &intact).unwrap();
+    resume_and_compare(&out);
+}
+
+/// Unmounts a tmpfs when dropped (also when an assertion fails).
+struct Mounted(std::path::PathBuf);
+
+impl Drop for Mounted {
+    fn drop(&mut self) {
+        let _ = Command::new("umount").arg(&self.0).status();
+    }
+}
+
+/// A full disk is an error, not a corrupt success (issue 18: on a tmpfs of 2.3-3.4 MB `run`
+/// exited 0 with a `run.h5` that did not read back, HDF5's write errors lost, and `summary.json`
+/// said `complete: true` before `run.h5`, the plots and the analysis were written). On tmpfs
+/// file systems from 64 KiB to 16 MiB each run either completes with a `run.h5` that reads back,
+/// or fails with exit 1 naming its directory, with no `summary.json` and no temporary file left.
+#[test]
+fn a_full_disk_is_an_error_and_leaves_no_summary() {
+    let base = scratch("full-disk");
+    let (mut failed, mut completed) = (0, 0);
+    for kib in [64, 256, 1024, 2048, 2560, 3072, 16384] {
+        let mnt = base.join(format!("fs{kib}"));
+        std::fs::create_dir_all(&mnt).unwrap();
+        let size = format!("size={kib}k");
+        let mounted = Command::new("mount")
+            .args(["-t", "tmpfs", "-o", &size, "tmpfs"])
+            .arg(&mnt)
+            .stderr(Stdio::null())
+            .status()
+            .is_ok_and(|s| s.success());
+        if !mounted {
+            assert!(
+                std::env::var("CI").map_or(true, |v| v != "true"),
+                "CI=true: mounting a tmpfs failed (the test needs root)"
+            );
+            eprintln!("note: skipped: cannot mount a tmpfs (needs root)");
+            return;
+        }
+        let _guard = Mounted(mnt.clone());
+        let out = mnt.join("run");
+        let o = run(&[
+            "run",
+            "tests/good/tiny_push.toml",
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ]);
+        let t = text(&o);
+        assert!(!t.contains("panicked"), "{kib} KiB: {t}");
+        match o.status.code() {
+            Some(0) => {
+                completed += 1;
+                let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
+                assert!(
+                    summary.contains("\"complete\": true"),
+                    "{kib} KiB: {summary}"
+                );
+                let h5 = run(&["inspect", out.join("run.h5").to_str().unwrap()]);
+                assert_eq!(
+                    h5.status.code(),
+                    Some(0),
+                    "{kib} KiB: run.h5: {}",
+                    text(&h5)
+                );
+            }
+            Some(1) => {
+                failed += 1;
+                assert!(
+                    t.contains(out.to_str().unwrap()),
+                    "{kib} KiB: the path: {t}"
+                );
+                assert!(
+                    !out.join("summary.json").exists(),
+                    "{kib} KiB: a failed run has no summary"
+                );
+            }
+            other => panic!("{kib} KiB: exit {other:?}: {t}"),
+        }
+        for d in [
+            out.clone(),
+            out.join("frames"),
+            out.join("plots"),
+            out.join("analysis"),
+        ] {
+            for e in std::fs::read_dir(&d).into_iter().flatten().flatten() {
+                let name = e.file_name().to_string_lossy().to_string();
+                assert!(
+                    !name.contains(".tmp"),
+                    "{kib} KiB: temporary file left: {name}"
+                );
+            }
+        }
+    }
+    assert!(
+        failed > 0 && completed > 0,
+        "{failed} sizes failed, {completed} completed"
+    );
+}

@@ -170,13 +170,13 @@ fn the_rebuild_schedule_does_not_depend_on_how_the_steps_are_split() {
 
 #[test]
 fn a_corrupt_checkpoint_is_an_error_not_a_panic() {
-    let err = checkpoint::from_bytes(b"GRNCKPT3garbage")
+    let err = checkpoint::from_bytes(b"GRNCKPT4garbage")
         .unwrap_err()
         .to_string();
     assert!(err.contains("corrupt checkpoint"), "{err}");
-    // Checkpoints of the formats before the ledger's `removed` term and before the slots'
-    // owners.
-    for format in [1, 2] {
+    // Checkpoints of the formats before the ledger's `removed` term, before the slots' owners
+    // and before the checksum.
+    for format in [1, 2, 3] {
         let err = checkpoint::from_bytes(format!("GRNCKPT{format}garbage").as_bytes())
             .unwrap_err()
             .to_string();
@@ -187,6 +187,29 @@ fn a_corrupt_checkpoint_is_an_error_not_a_panic() {
     }
     let err = checkpoint::from_bytes(b"hello").unwrap_err().to_string();
     assert!(err.contains("not a granular checkpoint"), "{err}");
+}
+
+/// One flipped bit anywhere in a checkpoint is an error, never a panic or a silently different
+/// state (issue 18: a flipped byte was resumed with another result, or panicked in the pair
+/// batch); the intact bytes load back to the same state.
+#[test]
+fn a_flipped_bit_anywhere_in_a_checkpoint_is_refused() {
+    let state = run_cpu(&mixed_bed(), 1, 200);
+    let bytes = checkpoint::to_bytes(&state).unwrap();
+    let back = checkpoint::from_bytes(&bytes).unwrap();
+    assert_eq!(back.state_hash(), state.state_hash());
+    for k in 0..bytes.len() {
+        let mut bad = bytes.clone();
+        bad[k] ^= 1 << (k % 8);
+        let err = checkpoint::from_bytes(&bad).expect_err("a damaged checkpoint is refused");
+        let err = err.to_string();
+        assert!(
+            err.contains("corrupt checkpoint") || err.contains("not a granular checkpoint"),
+            "byte {k}: {err}"
+        );
+    }
+    let cut = checkpoint::from_bytes(&bytes[..bytes.len() - 1]).unwrap_err();
+    assert!(cut.to_string().contains("corrupt checkpoint"), "{cut}");
 }
 
 /// The contact history survives neighbour-list rebuilds: the rebuild schedule is invisible in the

@@ -10,6 +10,7 @@ pub mod compare;
 pub mod inspect;
 pub mod output;
 pub mod plot;
+pub mod run_lock;
 pub mod runner;
 pub mod scenario;
 pub mod soil;

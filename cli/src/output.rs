@@ -249,6 +249,9 @@ fn write_h5_to(
         dataset(&g, "wall_contact_force", &fr.wall_contact_force, 2)?;
         dataset(&g, "wall_contact_point", &fr.wall_contact_point, 2)?;
     }
+    // HDF5 buffers its writes: without a flush here a full disk surfaces only when the handles
+    // are dropped, where the error is lost (a run.h5 that does not read back, exit 0).
+    f.flush()?;
     f.close()
 }
 

@@ -90,8 +90,40 @@ fn ensure_font() -> Result<(), PlotError> {
     .map_err(PlotError::NoFont)
 }
 
+/// The temporary name a plot is drawn to before it is renamed to `path` (the encoder picks the
+/// format from the extension: it keeps ".png").
+fn temporary_of(path: &Path) -> PathBuf {
+    let fname = path
+        .file_name()
+        .map(|f| f.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    path.with_file_name(format!(".{fname}.tmp.png"))
+}
+
+/// `result`, with the plot's temporary file removed when it is an error (a full disk must not
+/// leave half-written pictures behind) and a drawing error naming the file.
+fn cleaned(path: &Path, result: Result<(), PlotError>) -> Result<(), PlotError> {
+    if result.is_err() {
+        let _ = std::fs::remove_file(temporary_of(path));
+    }
+    result.map_err(|e| match e {
+        PlotError::Draw(m) => PlotError::Draw(format!("{}: {m}", path.display())),
+        other => other,
+    })
+}
+
 /// Write a PNG line plot (1000 x 700 px) of `series` to `path`, atomically.
 pub fn line_plot(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+) -> Result<(), PlotError> {
+    cleaned(path, draw_line_plot(path, title, x_label, y_label, series))
+}
+
+fn draw_line_plot(
     path: &Path,
     title: &str,
     x_label: &str,
@@ -128,12 +160,7 @@ pub fn line_plot(
     };
     let (x0, x1) = pad(x0, x1);
     let (y0, y1) = pad(y0, y1);
-    // The encoder picks the format from the extension: keep ".png" on the temp file.
-    let fname = path
-        .file_name()
-        .map(|f| f.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{fname}.tmp.png"));
+    let tmp = temporary_of(path);
     let draw = |e: &dyn std::fmt::Display| PlotError::Draw(e.to_string());
     {
         let root = BitMapBackend::new(&tmp, (1000, 700)).into_drawing_area();
@@ -213,6 +240,16 @@ pub fn scene_plot(
     layers: &[Layer],
     legend: &[(String, (u8, u8, u8))],
 ) -> Result<(), PlotError> {
+    cleaned(path, draw_scene_plot(path, title, bounds, layers, legend))
+}
+
+fn draw_scene_plot(
+    path: &Path,
+    title: &str,
+    bounds: (f64, f64, f64, f64),
+    layers: &[Layer],
+    legend: &[(String, (u8, u8, u8))],
+) -> Result<(), PlotError> {
     ensure_font()?;
     let (x0, x1, y0, y1) = bounds;
     if !(x1 > x0 && y1 > y0 && x0.is_finite() && y1.is_finite()) {
@@ -222,11 +259,7 @@ pub fn scene_plot(
     let px_per_m = plot_w / (x1 - x0);
     let plot_h = ((y1 - y0) * px_per_m).clamp(150.0, 1600.0);
     let (w, h) = (plot_w as u32 + 110, plot_h as u32 + 110);
-    let fname = path
-        .file_name()
-        .map(|f| f.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{fname}.tmp.png"));
+    let tmp = temporary_of(path);
     let draw = |e: &dyn std::fmt::Display| PlotError::Draw(e.to_string());
     let rgb = |c: (u8, u8, u8)| RGBColor(c.0, c.1, c.2);
     {

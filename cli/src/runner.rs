@@ -7,6 +7,7 @@
 
 use crate::build::{self, build_state};
 use crate::output::{self, Frame};
+use crate::run_lock::{RunLock, LOCK_FILE};
 use crate::scenario::{self, Scenario};
 use crate::stepper::Stepper;
 use crate::CliError;
@@ -24,7 +25,7 @@ use std::time::Instant;
 /// Set by the Ctrl-C handler.
 static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 
-const RUN_MAGIC: &[u8; 8] = b"GRNRUN02";
+const RUN_MAGIC: &[u8; 8] = b"GRNRUN03";
 
 /// Arguments of `granular check`.
 #[derive(clap::Args)]
@@ -557,6 +558,9 @@ fn write_checkpoint(dir: &Path, state: &State, p: &Progress) -> Result<(), CliEr
     bytes.extend((prog.len() as u64).to_le_bytes());
     bytes.extend(prog);
     bytes.extend(st);
+    // The progress is covered too (the state has its own): a damaged file is refused on resume.
+    let sum = checkpoint::checksum(&bytes[RUN_MAGIC.len()..]);
+    bytes.extend(sum);
     checkpoint::write_atomic(&dir.join("checkpoint.bin"), &bytes)?;
     output::write_csv(&dir.join("series.csv"), &p.columns, &p.rows).map_err(CliError::Run)
 }
@@ -571,15 +575,33 @@ pub fn read_checkpoint(dir: &Path) -> Result<(Progress, State), CliError> {
         ))
     })?;
     let bad = || CliError::Input(format!("{}: not a granular run checkpoint", path.display()));
-    if bytes.len() < 16 || &bytes[..8] != RUN_MAGIC {
+    if bytes.starts_with(b"GRNRUN01") || bytes.starts_with(b"GRNRUN02") {
+        return Err(CliError::Input(format!(
+            "{}: a checkpoint of an older granular (without a checksum): rerun the scenario with --force",
+            path.display()
+        )));
+    }
+    if bytes.len() < 8 || &bytes[..8] != RUN_MAGIC {
         return Err(bad());
     }
-    let n = u64::from_le_bytes(bytes[8..16].try_into().unwrap()) as usize;
-    if bytes.len() < 16 + n {
-        return Err(bad());
+    let damaged = || {
+        CliError::Input(format!(
+            "{}: the checkpoint is damaged (its checksum does not match): it cannot be resumed; \
+             rerun the scenario with --force",
+            path.display()
+        ))
+    };
+    let body = checkpoint::verified(&bytes[8..]).ok_or_else(damaged)?;
+    if body.len() < 8 {
+        return Err(damaged());
     }
-    let p: Progress = bincode::deserialize(&bytes[16..16 + n]).map_err(|_| bad())?;
-    let st = checkpoint::from_bytes(&bytes[16 + n..]).map_err(|_| bad())?;
+    let n = u64::from_le_bytes(body[..8].try_into().unwrap());
+    let n = usize::try_from(n)
+        .ok()
+        .filter(|&n| n <= body.len() - 8)
+        .ok_or_else(damaged)?;
+    let p: Progress = bincode::deserialize(&body[8..8 + n]).map_err(|_| damaged())?;
+    let st = checkpoint::from_bytes(&body[8 + n..]).map_err(|_| damaged())?;
     Ok((p, st))
 }
 
@@ -998,9 +1020,10 @@ fn finish(sess: &Session, cpu: &mut Stepper, p: &mut Progress) -> Result<(), Cli
             "displacement": [b.displacement.x, b.displacement.y],
         })).collect::<Vec<_>>(),
     });
-    let summary = serde_json::to_string_pretty(&summary).unwrap();
-    output::write_file(&sess.dir.join("summary.json"), summary.as_bytes())
-        .map_err(CliError::Run)?;
+    // summary.json is written last (below): its `complete: true` says that every other file
+    // of the run is written; run.h5 carries this text as its `summary` attribute.
+    let mut summary_value = summary;
+    let summary = serde_json::to_string_pretty(&summary_value).unwrap();
     if s.output.vtk {
         let frames: Vec<(usize, f64)> = p.frames.iter().map(|f| (f.index, f.time)).collect();
         let dir = sess.dir.join("frames");
@@ -1054,8 +1077,11 @@ fn finish(sess: &Session, cpu: &mut Stepper, p: &mut Progress) -> Result<(), Cli
     )
     .map_err(|e| CliError::Run(format!("analysis: {e}")))?;
     if let Some(a) = &analysis {
-        crate::analyse::merge_into_summary(&sess.dir, a).map_err(CliError::Run)?;
+        summary_value["analysis"] = a.clone();
     }
+    let summary_text = serde_json::to_string_pretty(&summary_value).unwrap();
+    output::write_file(&sess.dir.join("summary.json"), summary_text.as_bytes())
+        .map_err(CliError::Run)?;
     if !sess.quiet {
         eprintln!(
             "done: {particles} particles, {steps} steps, t = {:.4} s in {:.1} s ({:.3e} particle-steps/s)",
@@ -1133,13 +1159,18 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
             dir.display()
         )));
     }
+    if !args.force && holds_anything(&dir) {
+        return Err(CliError::Input(format!(
+            "{} is not empty and holds no run: choose another --out, or pass --force (which \
+             replaces only the files a run writes)",
+            dir.display()
+        )));
+    }
     let state = initial_state(&s, &text, &file)?;
     std::fs::create_dir_all(&dir).map_err(|e| CliError::Run(format!("{}: {e}", dir.display())))?;
-    for stale in ["summary.json", "run.h5", "series.csv"] {
-        let _ = std::fs::remove_file(dir.join(stale));
-    }
-    let _ = std::fs::remove_dir_all(dir.join("frames"));
-    let _ = std::fs::remove_dir_all(dir.join("plots"));
+    // Held until the run returns: a second run into this directory is refused meanwhile.
+    let _lock = RunLock::acquire(&dir, args.quiet)?;
+    remove_run_files(&dir);
     output::write_file(&dir.join("scenario.toml"), text.as_bytes()).map_err(CliError::Run)?;
     let threads = args.threads.unwrap_or(s.simulation.threads);
     let p = Progress {
@@ -1181,6 +1212,71 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
     execute(&sess, state, p)
 }
 
+/// Whether `dir` exists and holds any entry but a run's lock.
+fn holds_anything(dir: &Path) -> bool {
+    std::fs::read_dir(dir).is_ok_and(|rd| rd.flatten().any(|e| e.file_name() != LOCK_FILE))
+}
+
+/// Removes the files an earlier run wrote into `dir` (`--force`), and nothing else: the run's
+/// top-level files, its frames (`particles_NNNNN.vtp`, `walls_NNNNN.vtp`, the `.pvd`
+/// collections), its plots (`force_*.png`, `energy.png`, `compare_*.png`) and the analysis files
+/// its `analysis/summary.json` lists. A user's own files there (a figure, notes, photos) stay.
+fn remove_run_files(dir: &Path) {
+    let analysis = dir.join("analysis").join("summary.json");
+    if let Some(listed) = std::fs::read_to_string(&analysis)
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+    {
+        for f in listed["files"].as_array().into_iter().flatten() {
+            // Only plain names under analysis/: a damaged list must not reach outside.
+            if let Some(name) = f.as_str().and_then(|f| f.strip_prefix("analysis/")) {
+                if !name.contains('/') && !name.contains("..") {
+                    let _ = std::fs::remove_file(dir.join("analysis").join(name));
+                }
+            }
+        }
+        let _ = std::fs::remove_file(&analysis);
+    }
+    for name in [
+        "summary.json",
+        "run.h5",
+        "series.csv",
+        "checkpoint.bin",
+        "scenario.toml",
+    ] {
+        let _ = std::fs::remove_file(dir.join(name));
+    }
+    let written_by_a_run = |sub: &str, name: &str| match sub {
+        "frames" => {
+            let numbered = |prefix: &str| {
+                name.strip_prefix(prefix)
+                    .and_then(|r| r.strip_suffix(".vtp"))
+                    .is_some_and(|k| !k.is_empty() && k.bytes().all(|b| b.is_ascii_digit()))
+            };
+            numbered("particles_")
+                || numbered("walls_")
+                || name == "particles.pvd"
+                || name == "walls.pvd"
+        }
+        _ => {
+            name == "energy.png"
+                || (name.ends_with(".png")
+                    && (name.starts_with("force_") || name.starts_with("compare_")))
+        }
+    };
+    for sub in ["frames", "plots"] {
+        let Ok(rd) = std::fs::read_dir(dir.join(sub)) else {
+            continue;
+        };
+        for e in rd.flatten() {
+            if written_by_a_run(sub, &e.file_name().to_string_lossy()) {
+                let _ = std::fs::remove_file(e.path());
+            }
+        }
+    }
+    remove_stale_temporaries(dir);
+}
+
 /// Removes the temporary files a killed run may have left mid-write (`*.tmp*`, `.*.tmp*`).
 fn remove_stale_temporaries(dir: &Path) {
     for d in [dir.to_path_buf(), dir.join("frames"), dir.join("plots")] {
@@ -1199,6 +1295,7 @@ fn remove_stale_temporaries(dir: &Path) {
 pub fn resume(args: &ResumeArgs) -> Result<(), CliError> {
     let file = args.dir.join("scenario.toml");
     let (s, text) = load_scenario(&file)?;
+    let _lock = RunLock::acquire(&args.dir, args.quiet)?;
     let (p, state) = read_checkpoint(&args.dir)?;
     remove_stale_temporaries(&args.dir);
     if p.scenario_hash != text_hash(&text) {
