@@ -171,22 +171,25 @@ fn a_users_files_in_the_output_directory_are_never_deleted() {
             "{name}"
         );
     }
-    let o = run(&[
-        "run",
-        "tests/good/tiny_push.toml",
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-        "--force",
-    ]);
-    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
-    for (name, text) in &mine[..3] {
-        assert_eq!(
-            &std::fs::read_to_string(out.join(name)).unwrap(),
-            text,
-            "{name} kept"
-        );
-    }
+    let forced_run = || {
+        let o = run(&[
+            "run",
+            "tests/good/tiny_push.toml",
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+            "--force",
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+        for (name, text) in &mine[..3] {
+            assert_eq!(
+                &std::fs::read_to_string(out.join(name)).unwrap(),
+                text,
+                "{name} kept"
+            );
+        }
+    };
+    forced_run();
     let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
     assert!(
         summary.contains("state_hash"),
@@ -195,27 +198,12 @@ fn a_users_files_in_the_output_directory_are_never_deleted() {
     // A second --force run replaces the first run's files, and only those.
     let entries = |d: &Path| std::fs::read_dir(d).unwrap().flatten().count();
     let first_plots = entries(&out.join("plots"));
-    let o = run(&[
-        "run",
-        "tests/good/tiny_push.toml",
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-        "--force",
-    ]);
-    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    forced_run();
     assert_eq!(
         entries(&out.join("plots")),
         first_plots,
         "the same plots, none left over or lost"
     );
-    for (name, text) in &mine[..3] {
-        assert_eq!(
-            &std::fs::read_to_string(out.join(name)).unwrap(),
-            text,
-            "{name} kept"
-        );
-    }
 }
 
 /// One run per output directory (issue 18: two runs started together into one `--out` both
