@@ -418,36 +418,30 @@ fn a_closed_pipe_ends_quietly_and_a_full_stdout_is_an_error() {
         ],
         &["inspect", dir.to_str().unwrap()],
     ];
-    for args in commands {
-        let (reader, writer) = std::io::pipe().unwrap();
-        drop(reader);
+    // The exit code and stderr of `granular ARGS` with stdout going to `stdout`.
+    let run_into = |args: &[&str], stdout: std::process::Stdio| {
         let o = std::process::Command::new(granular())
             .current_dir(root())
             .args(args)
-            .stdout(writer)
+            .stdout(stdout)
             .output()
             .unwrap();
         let err = String::from_utf8_lossy(&o.stderr).to_string();
         assert!(!err.contains("panicked"), "{args:?}: {err}");
-        assert_eq!(
-            o.status.code(),
-            Some(141),
-            "{args:?} into a closed pipe: {err}"
-        );
+        (o.status.code(), err)
+    };
+    for args in commands {
+        let (reader, writer) = std::io::pipe().unwrap();
+        drop(reader);
+        let (code, err) = run_into(args, writer.into());
+        assert_eq!(code, Some(141), "{args:?} into a closed pipe: {err}");
         assert!(err.is_empty(), "{args:?}: quiet, not: {err}");
         let full = std::fs::OpenOptions::new()
             .write(true)
             .open("/dev/full")
             .unwrap();
-        let o = std::process::Command::new(granular())
-            .current_dir(root())
-            .args(args)
-            .stdout(full)
-            .output()
-            .unwrap();
-        let err = String::from_utf8_lossy(&o.stderr).to_string();
-        assert!(!err.contains("panicked"), "{args:?}: {err}");
-        assert_eq!(o.status.code(), Some(1), "{args:?} into /dev/full: {err}");
+        let (code, err) = run_into(args, full.into());
+        assert_eq!(code, Some(1), "{args:?} into /dev/full: {err}");
         assert!(
             err.contains("error: writing to standard output: No space left on device"),
             "{args:?}: {err}"

@@ -79,6 +79,13 @@ pub fn run(args: &[&str]) -> Output {
         .expect("run granular")
 }
 
+/// Runs `granular run FILE --out OUT --quiet EXTRA...`.
+pub fn run_scenario(file: &str, out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec!["run", file, "--out", out.to_str().unwrap(), "--quiet"];
+    args.extend_from_slice(extra);
+    run(&args)
+}
+
 /// A fresh scratch directory under the target directory.
 pub fn scratch(name: &str) -> PathBuf {
     let exe = std::env::current_exe().unwrap();

@@ -154,13 +154,7 @@ fn a_users_files_in_the_output_directory_are_never_deleted() {
         std::fs::create_dir_all(p.parent().unwrap()).unwrap();
         std::fs::write(&p, text).unwrap();
     }
-    let o = run(&[
-        "run",
-        "tests/good/tiny_push.toml",
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-    ]);
+    let o = run_scenario("tests/good/tiny_push.toml", &out, &[]);
     let t = text(&o);
     assert_eq!(o.status.code(), Some(2), "{t}");
     assert!(t.contains("is not empty and holds no run"), "{t}");
@@ -172,14 +166,7 @@ fn a_users_files_in_the_output_directory_are_never_deleted() {
         );
     }
     let forced_run = || {
-        let o = run(&[
-            "run",
-            "tests/good/tiny_push.toml",
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-            "--force",
-        ]);
+        let o = run_scenario("tests/good/tiny_push.toml", &out, &["--force"]);
         assert_eq!(o.status.code(), Some(0), "{}", text(&o));
         for (name, text) in &mine[..3] {
             assert_eq!(
@@ -350,13 +337,7 @@ fn a_full_disk_is_an_error_and_leaves_no_summary() {
         }
         let _guard = Mounted(mnt.clone());
         let out = mnt.join("run");
-        let o = run(&[
-            "run",
-            "tests/good/tiny_push.toml",
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-        ]);
+        let o = run_scenario("tests/good/tiny_push.toml", &out, &[]);
         let t = text(&o);
         assert!(!t.contains("panicked"), "{kib} KiB: {t}");
         match o.status.code() {

@@ -114,6 +114,40 @@ pub fn write_file(path: &Path, bytes: &[u8]) -> Result<(), String> {
     write_atomic(path, bytes).map_err(|e| e.to_string())
 }
 
+/// The top-level files of a run directory (what `run --force` replaces there).
+pub const RUN_FILES: [&str; 5] = [
+    "summary.json",
+    "run.h5",
+    "series.csv",
+    "checkpoint.bin",
+    "scenario.toml",
+];
+
+/// Whether `name` in a run directory's `sub` folder is a file a run writes, by the names formed
+/// here and in `compare`: frames `particles_NNNNN.vtp`, `walls_NNNNN.vtp`, `particles.pvd`,
+/// `walls.pvd`; plots `force_TOOL.png`, `energy.png`, `compare_TOOL.png`.
+pub fn is_run_file(sub: &str, name: &str) -> bool {
+    let numbered = |prefix: &str| {
+        name.strip_prefix(prefix)
+            .and_then(|r| r.strip_suffix(".vtp"))
+            .is_some_and(|k| !k.is_empty() && k.bytes().all(|b| b.is_ascii_digit()))
+    };
+    match sub {
+        "frames" => {
+            numbered("particles_")
+                || numbered("walls_")
+                || name == "particles.pvd"
+                || name == "walls.pvd"
+        }
+        "plots" => {
+            name == "energy.png"
+                || (name.ends_with(".png")
+                    && (name.starts_with("force_") || name.starts_with("compare_")))
+        }
+        _ => false,
+    }
+}
+
 /// Formats a value so that it reads back bitwise (shortest round-trip representation).
 fn num(v: f64) -> String {
     if v.is_finite() {

@@ -1218,9 +1218,8 @@ fn holds_anything(dir: &Path) -> bool {
 }
 
 /// Removes the files an earlier run wrote into `dir` (`--force`), and nothing else: the run's
-/// top-level files, its frames (`particles_NNNNN.vtp`, `walls_NNNNN.vtp`, the `.pvd`
-/// collections), its plots (`force_*.png`, `energy.png`, `compare_*.png`) and the analysis files
-/// its `analysis/summary.json` lists. A user's own files there (a figure, notes, photos) stay.
+/// top-level files, its frames and plots (`output::is_run_file`) and the analysis files its
+/// `analysis/summary.json` lists. A user's own files there (a figure, notes, photos) stay.
 fn remove_run_files(dir: &Path) {
     let analysis = dir.join("analysis").join("summary.json");
     if let Some(listed) = std::fs::read_to_string(&analysis)
@@ -1237,39 +1236,15 @@ fn remove_run_files(dir: &Path) {
         }
         let _ = std::fs::remove_file(&analysis);
     }
-    for name in [
-        "summary.json",
-        "run.h5",
-        "series.csv",
-        "checkpoint.bin",
-        "scenario.toml",
-    ] {
+    for name in output::RUN_FILES {
         let _ = std::fs::remove_file(dir.join(name));
     }
-    let written_by_a_run = |sub: &str, name: &str| match sub {
-        "frames" => {
-            let numbered = |prefix: &str| {
-                name.strip_prefix(prefix)
-                    .and_then(|r| r.strip_suffix(".vtp"))
-                    .is_some_and(|k| !k.is_empty() && k.bytes().all(|b| b.is_ascii_digit()))
-            };
-            numbered("particles_")
-                || numbered("walls_")
-                || name == "particles.pvd"
-                || name == "walls.pvd"
-        }
-        _ => {
-            name == "energy.png"
-                || (name.ends_with(".png")
-                    && (name.starts_with("force_") || name.starts_with("compare_")))
-        }
-    };
     for sub in ["frames", "plots"] {
         let Ok(rd) = std::fs::read_dir(dir.join(sub)) else {
             continue;
         };
         for e in rd.flatten() {
-            if written_by_a_run(sub, &e.file_name().to_string_lossy()) {
+            if output::is_run_file(sub, &e.file_name().to_string_lossy()) {
                 let _ = std::fs::remove_file(e.path());
             }
         }
