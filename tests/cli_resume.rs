@@ -299,6 +299,47 @@ fn a_damaged_checkpoint_is_refused_and_never_resumed() {
     resume_and_compare(&out);
 }
 
+/// A run checkpoint whose checksum matches but whose progress does not fit the scenario (crafted,
+/// or damaged and summed again: a stage beyond the last, a series row of the wrong width) is
+/// refused with exit 2 before any stepping, never indexed into a panic.
+#[test]
+fn a_resummed_checkpoint_with_an_impossible_progress_is_refused() {
+    use granular_cli::runner::Progress;
+    let out = interrupted_run("resume-impossible", "-KILL");
+    let path = out.join("checkpoint.bin");
+    let intact = std::fs::read(&path).unwrap();
+    let n = u64::from_le_bytes(intact[8..16].try_into().unwrap()) as usize;
+    let progress: Progress = bincode::deserialize(&intact[16..16 + n]).unwrap();
+    let state = &intact[16 + n..intact.len() - 4];
+    type Break = fn(&mut Progress);
+    let cases: [(&str, Break); 3] = [
+        ("stage 99", |p| p.stage = 99),
+        ("series row 0 has", |p| p.rows[0].push(1.0)),
+        ("frame 0 is of stage 77", |p| p.frames[0].stage = 77),
+    ];
+    for (what, break_it) in cases {
+        let mut bad = progress.clone();
+        break_it(&mut bad);
+        let encoded = bincode::serialize(&bad).unwrap();
+        let mut file = intact[..8].to_vec();
+        file.extend((encoded.len() as u64).to_le_bytes());
+        file.extend(encoded);
+        file.extend(state);
+        let sum = granular_core::checkpoint::checksum(&file[8..]);
+        file.extend(sum);
+        std::fs::write(&path, &file).unwrap();
+        let o = run(&["resume", out.to_str().unwrap(), "--quiet"]);
+        let t = text(&o);
+        assert_eq!(o.status.code(), Some(2), "{what}: {t}");
+        assert!(
+            t.contains("the checkpoint is damaged") && t.contains(what) && !t.contains("panicked"),
+            "{what}: {t}"
+        );
+    }
+    std::fs::write(&path, &intact).unwrap();
+    resume_and_compare(&out);
+}
+
 /// Unmounts a tmpfs when dropped (also when an assertion fails).
 struct Mounted(std::path::PathBuf);
 

@@ -6,10 +6,15 @@ use granular_core::prelude::*;
 use granular_tests::*;
 
 fn mixed_bed() -> State {
-    let mut state = rained_bed(600, 0.2, 0.002, 0.004, 0.3, 0.7, 42);
+    mixed_bed_of(600, 40)
+}
+
+/// A rained bed of `disks` disks and `clumps` two-disk clumps, with a blade moving in.
+fn mixed_bed_of(disks: usize, clumps: usize) -> State {
+    let mut state = rained_bed(disks, 0.2, 0.002, 0.004, 0.3, 0.7, 42);
     let g = state.materials.id("grain").unwrap();
     let t = two_disk_clump();
-    for k in 0..40 {
+    for k in 0..clumps {
         let x = 0.02 + 0.004 * (k % 40) as f64 * 1.0;
         state
             .particles
@@ -210,6 +215,79 @@ fn a_flipped_bit_anywhere_in_a_checkpoint_is_refused() {
     }
     let cut = checkpoint::from_bytes(&bytes[..bytes.len() - 1]).unwrap_err();
     assert!(cut.to_string().contains("corrupt checkpoint"), "{cut}");
+}
+
+/// A checkpoint whose checksum matches but whose contents break the state's invariants (crafted,
+/// or damaged and summed again) is refused with the broken invariant named, never stepped into a
+/// panic on an out-of-range index (issue 18: `pair_batch.rs:183` index out of bounds).
+#[test]
+fn a_checkpoint_with_a_valid_checksum_but_broken_indices_is_refused() {
+    let state = run_cpu(&mixed_bed(), 1, 400);
+    assert!(!state.contacts.pairs.slots.is_empty() && !state.contacts.walls.slots.is_empty());
+    type Break = fn(&mut State);
+    let cases: [(&str, Break); 12] = [
+        ("pebbles.material[3]", |s| s.particles.pebbles.material[3] = 99),
+        ("pebbles.body[5]", |s| s.particles.pebbles.body[5] = 1_000_000),
+        ("pebbles.body[5]", |s| s.particles.pebbles.body[5] = 6),
+        ("contacts.pairs.other[0]", |s| s.contacts.pairs.slots[0].other = u32::MAX),
+        ("contacts.pairs slot 0", |s| s.contacts.pairs.slots[0].owner += 1),
+        ("contacts.walls.element", |s| s.contacts.walls.slots[0].element = 4_000),
+        ("bodies.pebble.start", |s| s.particles.bodies.pebble_start[2] = 1_000_000),
+        ("bodies.mass[0]", |s| s.particles.bodies.mass[0] = -1.0),
+        ("bodies.pos[0]", |s| s.particles.bodies.pos[0].x = f64::NAN),
+        ("walls.elements.part[0]", |s| s.walls.elements[0].part = 7),
+        ("bodies.angle", |s| {
+            s.particles.bodies.angle.pop();
+        }),
+        ("the material pair table", |s| {
+            s.materials.pairs.pop();
+        }),
+    ];
+    for (what, break_it) in cases {
+        let mut bad = state.clone();
+        break_it(&mut bad);
+        let bytes = checkpoint::to_bytes(&bad).unwrap();
+        let err = checkpoint::from_bytes(&bytes)
+            .expect_err(what)
+            .to_string();
+        assert!(
+            err.contains("corrupt checkpoint") && err.contains(what),
+            "{what}: {err}"
+        );
+    }
+}
+
+/// Bytes changed anywhere in a checkpoint and the checksum summed again (the worst a damaged or
+/// crafted file can do): each is refused, or decodes to a state that steps without a panic.
+#[test]
+fn a_resummed_damaged_checkpoint_never_panics() {
+    let state = run_cpu(&mixed_bed_of(30, 6), 1, 3_000);
+    assert!(!state.contacts.pairs.slots.is_empty() && !state.contacts.walls.slots.is_empty());
+    let bytes = checkpoint::to_bytes(&state).unwrap();
+    let payload = &bytes[8..bytes.len() - 4];
+    let (mut refused, mut stepped) = (0, 0);
+    // Every third byte, three values each: a stride through every field of the file.
+    for k in (0..payload.len()).step_by(3) {
+        for value in [0x00, 0xff, payload[k] ^ 0x10] {
+            let mut bad = payload.to_vec();
+            bad[k] = value;
+            let mut file = bytes[..8].to_vec();
+            file.extend(&bad);
+            file.extend(checkpoint::checksum(&bad));
+            let Ok(loaded) = checkpoint::from_bytes(&file) else {
+                refused += 1;
+                continue;
+            };
+            let outcome = std::panic::catch_unwind(|| {
+                let mut cpu = CpuBackend::new(1).unwrap();
+                cpu.upload(&loaded).and_then(|_| cpu.step(20)).is_ok()
+            });
+            assert!(outcome.is_ok(), "byte {k} = {value:#x} panicked");
+            stepped += 1;
+        }
+    }
+    eprintln!("{} bytes: {refused} refused, {stepped} stepped", payload.len());
+    assert!(refused > 0 && stepped > 0, "{refused} refused, {stepped} stepped");
 }
 
 /// The contact history survives neighbour-list rebuilds: the rebuild schedule is invisible in the

@@ -131,6 +131,35 @@ pub struct Progress {
     pub removed: RemovalLog,
 }
 
+impl Progress {
+    /// The invariants the stage loop indexes by, against the scenario the run belongs to: a
+    /// progress record crafted or damaged past its checksum is refused, not panicked on.
+    fn check_against(&self, s: &Scenario) -> Result<(), String> {
+        let stages = s.stages.len();
+        if self.stage > stages || self.stages.len() > stages {
+            return Err(format!(
+                "stage {} (with {} logged) of a scenario with {stages} stages",
+                self.stage,
+                self.stages.len()
+            ));
+        }
+        if let Some(k) = self.rows.iter().position(|r| r.len() != self.columns.len()) {
+            return Err(format!(
+                "series row {k} has {} values for {} columns",
+                self.rows[k].len(),
+                self.columns.len()
+            ));
+        }
+        if let Some(f) = self.frames.iter().find(|f| f.stage > stages) {
+            return Err(format!("frame {} is of stage {}", f.index, f.stage));
+        }
+        if let Some(a) = self.analysis.iter().find(|a| a.frame.stage > stages) {
+            return Err(format!("an analysis sample is of stage {}", a.frame.stage));
+        }
+        Ok(())
+    }
+}
+
 /// The running totals of the constant-depth mode's removals (`[constant_depth]`).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct RemovalLog {
@@ -1279,6 +1308,12 @@ pub fn resume(args: &ResumeArgs) -> Result<(), CliError> {
             file.display()
         )));
     }
+    p.check_against(&s).map_err(|e| {
+        CliError::Input(format!(
+            "{}: the checkpoint is damaged ({e}): it cannot be resumed; rerun the scenario with --force",
+            args.dir.join("checkpoint.bin").display()
+        ))
+    })?;
     let sess = Session {
         s: &s,
         text: &text,

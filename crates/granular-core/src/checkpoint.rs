@@ -92,6 +92,14 @@ pub fn from_bytes(bytes: &[u8]) -> Result<State> {
         path: "<checkpoint>".into(),
         message: format!("corrupt checkpoint: {e}"),
     })?;
+    // A file damaged past its checksum, or crafted, must not reach the kernels' unchecked
+    // indexing.
+    state
+        .check_consistency()
+        .map_err(|violation| GranularError::Io {
+            path: "<checkpoint>".into(),
+            message: format!("corrupt checkpoint: {violation}"),
+        })?;
     // Derived, not saved.
     state.contacts.pairs.build_reach();
     Ok(state)

@@ -34,6 +34,7 @@ pub mod backend;
 pub mod body;
 pub mod broad_phase;
 pub mod checkpoint;
+pub mod consistency;
 pub mod contact;
 pub mod energy;
 pub mod error;
