@@ -1116,6 +1116,85 @@ fn grains_fit(
     Ok(())
 }
 
+/// Bytes one pebble takes at the least on the CPU: 125 in its body's arrays, 96 in its own, a
+/// settled disk's three pair slots of 48 + 24 deferred + 4 lower-incidence bytes, 16 in the
+/// neighbour list's reference positions; 400 rounds down, so that nothing that fits is refused.
+const LEAST_BYTES_PER_PEBBLE: f64 = 400.0;
+
+/// The machine's memory [bytes] (`MemTotal` of /proc/meminfo); `None` where it is not known.
+fn machine_memory() -> Option<f64> {
+    let info = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = info.lines().find(|l| l.starts_with("MemTotal:"))?;
+    let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024.0)
+}
+
+/// A sample whose pebbles cannot fit in the machine's memory, or beyond the engine's 32-bit
+/// pebble indices, is refused before anything is allocated (issue 18: a lattice of 10^12
+/// disks aborted on allocation). `pebbles` accumulates the least pebble count of the entries.
+fn grains_fit_in_memory(
+    path: KeyPath,
+    g: &ParticleSpec,
+    clumps: &[ClumpSpec],
+    pebbles: &mut f64,
+) -> Result<(), Invalid> {
+    let shape = match (&g.radius, &g.clump, &g.scale) {
+        (Some(r), None, None) => Some((1.0, std::f64::consts::PI * r.max * r.max)),
+        (None, Some(name), Some(scale)) => clumps.iter().find(|c| &c.name == name).map(|c| {
+            let area: f64 = c.disks.iter().map(|d| d[2] * d[2]).sum();
+            (
+                c.disks.len() as f64,
+                std::f64::consts::PI * area * scale.max * scale.max,
+            )
+        }),
+        _ => None,
+    };
+    let Some((disks, largest_footprint)) = shape else {
+        return Ok(());
+    };
+    let (key, grains) = match (g.count, g.solid_fraction) {
+        (Some(n), _) => ("count", n as f64),
+        (None, Some(f)) if f > 0.0 && largest_footprint > 0.0 => {
+            let [[x0, y0], [x1, y1]] = g.region;
+            let area = (x1 - x0).abs() * (y1 - y0).abs();
+            ("solid_fraction", (f * area / largest_footprint).floor())
+        }
+        _ => return Ok(()),
+    };
+    *pebbles += grains * disks;
+    let value = match key {
+        "count" => format!("{grains}"),
+        _ => format!("{}", g.solid_fraction.unwrap_or(0.0)),
+    };
+    if *pebbles > u32::MAX as f64 {
+        return bad(
+            path.k(key),
+            format!(
+                "{value} is invalid: the sample would hold at least {:.3e} disks, beyond the \
+                 engine's {} (32-bit indices)",
+                *pebbles,
+                u32::MAX
+            ),
+        );
+    }
+    if let Some(memory) = machine_memory() {
+        let least = *pebbles * LEAST_BYTES_PER_PEBBLE;
+        if least > memory {
+            return bad(
+                path.k(key),
+                format!(
+                    "{value} is invalid: the sample would hold at least {:.3e} disks, which need \
+                     at least {:.1} GiB where this machine has {:.1} GiB",
+                    *pebbles,
+                    least / 2f64.powi(30),
+                    memory / 2f64.powi(30)
+                ),
+            );
+        }
+    }
+    Ok(())
+}
+
 fn size(path: KeyPath, s: &SizeSpec) -> Result<(), Invalid> {
     one_of(
         path.k("distribution"),
@@ -1452,6 +1531,8 @@ pub fn validate(s: &Scenario) -> Result<(), Invalid> {
         }
     }
 
+    // Pebbles of all [[particles]] entries so far (a lower bound), against the machine's memory.
+    let mut pebbles = 0.0;
     for (i, g) in s.particles.iter().enumerate() {
         let p = root("particles").i(i);
         let m = material(p.k("material"), &g.material)?;
@@ -1531,6 +1612,7 @@ pub fn validate(s: &Scenario) -> Result<(), Invalid> {
             }
             (None, None) => return bad(p, "missing: count (or solid_fraction)"),
         }
+        grains_fit_in_memory(p.clone(), g, &s.clumps, &mut pebbles)?;
         if g.attempts == 0 {
             return bad(p.k("attempts"), "0 is invalid: expected at least 1 attempt");
         }
