@@ -154,20 +154,22 @@ impl State {
     /// A hash of the full dynamic state: body poses and velocities, wall poses and velocities,
     /// contact histories (by pair), every energy term, time and time step. Equal hashes mean
     /// bitwise-equal runs; the hash does not depend on the neighbour-list rebuild schedule.
+    /// The algorithm is fixed (XXH3-64 over the little-endian words, in the order below), so
+    /// that hashes recorded by one build compare with another's (std's `DefaultHasher` is
+    /// unspecified across Rust releases).
     pub fn state_hash(&self) -> u64 {
-        use std::hash::Hasher;
-        let mut h = std::collections::hash_map::DefaultHasher::new();
+        let mut h = xxhash_rust::xxh3::Xxh3::new();
         let b = &self.particles.bodies;
         for k in 0..b.len() {
             for v in [
                 b.pos[k].x, b.pos[k].y, b.vel[k].x, b.vel[k].y, b.angle[k], b.omega[k],
             ] {
-                h.write_u64(v.to_bits());
+                h.update(&v.to_bits().to_le_bytes());
             }
         }
         for w in &self.walls.bodies {
             for v in [w.pos.x, w.pos.y, w.angle, w.vel.x, w.vel.y, w.omega] {
-                h.write_u64(v.to_bits());
+                h.update(&v.to_bits().to_le_bytes());
             }
         }
         // Contact histories, keyed by the pair (not the slot, whose position depends on the
@@ -177,10 +179,10 @@ impl State {
             for s in pairs.row(i) {
                 let slot = &pairs.slots[s];
                 if slot.history != Default::default() {
-                    h.write_u64(i as u64);
-                    h.write_u32(slot.other);
-                    h.write_u64(slot.history.shear_force.to_bits());
-                    h.write_u64(slot.history.rolling_moment.to_bits());
+                    h.update(&(i as u64).to_le_bytes());
+                    h.update(&slot.other.to_le_bytes());
+                    h.update(&(slot.history.shear_force.to_bits()).to_le_bytes());
+                    h.update(&(slot.history.rolling_moment.to_bits()).to_le_bytes());
                 }
             }
         }
@@ -189,17 +191,17 @@ impl State {
             for s in walls.row(i) {
                 let slot = &walls.slots[s];
                 if slot.history != Default::default() {
-                    h.write_u64(i as u64);
-                    h.write_u32(slot.element);
-                    h.write_u64(slot.history.shear_force.to_bits());
-                    h.write_u64(slot.history.rolling_moment.to_bits());
+                    h.update(&(i as u64).to_le_bytes());
+                    h.update(&slot.element.to_le_bytes());
+                    h.update(&(slot.history.shear_force.to_bits()).to_le_bytes());
+                    h.update(&(slot.history.rolling_moment.to_bits()).to_le_bytes());
                 }
             }
         }
         let e = &self.energy;
         for part in &e.boundary {
-            h.write_u64(part[0].to_bits());
-            h.write_u64(part[1].to_bits());
+            h.update(&(part[0].to_bits()).to_le_bytes());
+            h.update(&(part[1].to_bits()).to_le_bytes());
         }
         for v in [
             self.time,
@@ -217,8 +219,45 @@ impl State {
             e.removed,
             e.initial,
         ] {
-            h.write_u64(v.to_bits());
+            h.update(&v.to_bits().to_le_bytes());
         }
-        h.finish()
+        h.digest()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::body::MassModel;
+    use crate::contact::Material;
+    use crate::math::Vec2;
+
+    /// The state hash is XXH3-64 of the documented little-endian words, whatever the Rust
+    /// release (std's `DefaultHasher` was not): a one-disk state's hash, computed here from its
+    /// words, equals `state_hash`.
+    #[test]
+    fn the_state_hash_is_xxh3_of_the_documented_words() {
+        let grain = Material::linear("grain", 870.0, 1e5, 1e5, 0.3);
+        let table = MaterialTable::new(vec![grain], vec![]).unwrap();
+        let mut state = State::new(SimParams::default(), table).unwrap();
+        let pos = Vec2::new(0.25, -1.5);
+        state
+            .particles
+            .add_disk(&state.materials, 0, pos, 0.01, MassModel::default())
+            .unwrap();
+        state.particles.bodies.vel[0] = Vec2::new(0.5, 2.0);
+        state.particles.bodies.omega[0] = -3.0;
+        state.time = 0.125;
+        state.dt = 1e-5;
+        state.energy.body = 7.0;
+        let mut words: Vec<f64> = vec![pos.x, pos.y, 0.5, 2.0, 0.0, -3.0];
+        // No walls, no contacts; time, dt, then the ledger's 12 terms.
+        words.extend([0.125, 1e-5, 7.0]);
+        words.extend([0.0; 11]);
+        let bytes: Vec<u8> = words
+            .iter()
+            .flat_map(|w| w.to_bits().to_le_bytes())
+            .collect();
+        assert_eq!(state.state_hash(), xxhash_rust::xxh3::xxh3_64(&bytes));
     }
 }
