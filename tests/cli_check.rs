@@ -266,7 +266,7 @@ fn mutated_fixtures_never_panic_the_parser() {
                 m.splice(at..end, sub.iter().copied());
             }
             if let Ok(text) = String::from_utf8(m) {
-                let r = std::panic::catch_unwind(|| granular_cli::scenario::parse("m.toml", &text));
+                let r = std::panic::catch_unwind(|| granular::scenario::parse("m.toml", &text));
                 assert!(
                     r.is_ok(),
                     "parser panicked on a mutation of {}",
@@ -381,13 +381,13 @@ fn validating_a_hundred_thousand_measurements_stays_linear() {
         entry(&mut text, &format!("m{k}"));
     }
     let t0 = std::time::Instant::now();
-    let s = granular_cli::scenario::parse("many.toml", &text).unwrap();
+    let s = granular::scenario::parse("many.toml", &text).unwrap();
     let took = t0.elapsed();
     assert_eq!(s.measurements.len(), 100_001);
     // Quadratic, this is ~5e9 name comparisons (minutes); linear, ~1 s on a slow machine.
     assert!(took.as_secs_f64() < 30.0, "100,000 entries took {took:?}");
     entry(&mut text, "m77");
-    let e = granular_cli::scenario::parse("many.toml", &text)
+    let e = granular::scenario::parse("many.toml", &text)
         .unwrap_err()
         .to_string();
     assert!(

@@ -42,6 +42,7 @@ pub fn granular() -> &'static Path {
         let built = bin.metadata().and_then(|m| m.modified()).ok();
         let sources = [
             newest(&root().join("cli")),
+            newest(&root().join("crates/granular")),
             newest(&root().join("crates/granular-core")),
             newest(&root().join("crates/rig")),
             newest(&root().join("crates/soil-mech")),

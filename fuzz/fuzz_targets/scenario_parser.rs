@@ -7,10 +7,10 @@ use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
     if let Ok(text) = std::str::from_utf8(data) {
-        match granular_cli::scenario::parse("fuzz.toml", text) {
+        match granular::scenario::parse("fuzz.toml", text) {
             Ok(s) => {
                 // A valid scenario validates again and survives a serialize round trip.
-                assert!(granular_cli::scenario::validate(&s).is_ok());
+                assert!(granular::scenario::validate(&s).is_ok());
             }
             Err(e) => {
                 assert!(!e.message.is_empty());

@@ -478,7 +478,7 @@ mod tests {
     fn a_scenario_with_sort_bodies_builds_its_bed_in_rows() {
         let file = concat!(
             env!("CARGO_MANIFEST_DIR"),
-            "/../tests/good/all_features.toml"
+            "/../../tests/good/all_features.toml"
         );
         let text = std::fs::read_to_string(file).unwrap();
         assert!(text.contains("sort_bodies = true"));

@@ -4,7 +4,7 @@
 //! next one when the runner changed it (stage motions, side-panel friction loads). The upload
 //! carries the contact history, so a re-upload changes no result.
 
-use crate::CliError;
+use crate::Error as CliError;
 use granular_core::backend::{Backend, CpuBackend, GpuBackend, GpuOptions, GpuPrecision};
 use granular_core::error::GranularError;
 use granular_core::pipeline::StepReport;
