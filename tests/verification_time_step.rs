@@ -61,3 +61,52 @@ fn fixed_time_step_above_the_estimate_is_refused() {
         "{err}"
     );
 }
+
+/// Stiff dashpots shorten the stable step (issue 18: a normal damping ratio of 50 was stepped
+/// at the undamped estimate, blew up to 10^8 J and was reported complete). On the settled bed
+/// with beta = 5 and 50 between grains, the automatic step is the undamped one times
+/// sqrt 2 (sqrt(1 + beta^2) - beta), it stays at rest, and the undamped step blows up.
+#[test]
+fn stiff_dashpots_shorten_the_automatic_time_step() {
+    let settled = bed();
+    let mut undamped = settled.clone();
+    undamped.materials.materials[0].normal_damping = 0.0;
+    undamped.materials.resolve().unwrap();
+    undamped.params.time_step = TimeStep::Auto { safety: 1.0 };
+    undamped.dt = 0.0;
+    let undamped_dt = run_cpu(&undamped, 1, 1).dt;
+    for beta in [5.0, 50.0] {
+        let mut damped = undamped.clone();
+        damped.materials.materials[0].normal_damping = beta;
+        damped.materials.resolve().unwrap();
+        let s = run_cpu(&damped, 1, 1);
+        let expected = 2f64.sqrt() * ((1.0 + beta * beta).sqrt() - beta);
+        assert!(
+            (s.dt / undamped_dt - expected).abs() < 1e-9,
+            "beta {beta}: dt ratio {} vs {expected}",
+            s.dt / undamped_dt
+        );
+        let s = run_cpu(&damped, 1, 5_000);
+        assert!(
+            s.energy.kinetic() < 1e-2 * potential_scale(&s),
+            "beta {beta}: stable at the damped estimate: kinetic {} vs {}",
+            s.energy.kinetic(),
+            potential_scale(&s)
+        );
+        let mut at_undamped = damped.clone();
+        at_undamped.params.time_step = TimeStep::Fixed(undamped_dt);
+        at_undamped.params.allow_unstable_time_step = true;
+        let mut cpu = CpuBackend::new(1).unwrap();
+        cpu.upload(&at_undamped).unwrap();
+        let blew_up = match cpu.step(5_000) {
+            Err(GranularError::Unstable { .. }) => true,
+            Err(e) => panic!("unexpected error {e}"),
+            Ok(_) => {
+                let mut out = at_undamped.clone();
+                cpu.download(&mut out).unwrap();
+                out.energy.kinetic() > 10.0 * potential_scale(&out)
+            }
+        };
+        assert!(blew_up, "beta {beta}: the undamped estimate must be unstable");
+    }
+}

@@ -2,7 +2,8 @@
 //! t_crit = sqrt(m / k_tran), sqrt(I / k_rot), with k_11 = (Kn - Ks) n1^2 + Ks,
 //! k_22 = (Kn - Ks) n2^2 + Ks and k_rot = Kn (r x n)^2 + Ks (r x t)^2 summed over the body's
 //! contacts; a body with no contact is given the stiffness of one contact with its stiffest
-//! partner, so that the estimate also holds for the first impact.
+//! partner, so that the estimate also holds for the first impact. Strong dashpots shorten it
+//! further ([`dashpot_factor`]).
 
 use crate::body::Particles;
 use crate::contact::ContactStore;
@@ -36,6 +37,32 @@ fn single_contact(materials: &MaterialTable, a: u32, b: u32, r: Real) -> (Real, 
     let normal = p.law.normal(p, &g);
     let ks = p.law.shear_stiffness(p, &g, normal.force);
     (normal.tangent_stiffness, ks)
+}
+
+/// How much the dashpots shorten the stable step, at most 1. A spring-dashpot of damping
+/// ratio beta, integrated by the central difference, is stable up to
+/// (2 / omega) (sqrt(1 + beta^2) - beta) (Belytschko & Hughes); PFC's per-body estimate
+/// sqrt(m / k) is 2 / omega with a margin of 2 against a wall (omega^2 = k / m) and of sqrt 2
+/// between equal bodies (omega^2 = 2 k / m). The margin covers beta up to 0.75 and 0.35; a
+/// stiffer dashpot (issue 18: beta = 50 was stepped at the undamped estimate, blew up and was
+/// reported complete) scales the estimate down by margin (sqrt(1 + beta^2) - beta).
+pub fn dashpot_factor(materials: &MaterialTable) -> Real {
+    let n = materials.len() as u32;
+    let mut factor: Real = 1.0;
+    for a in 0..n {
+        for b in a..n {
+            let rigid = [a, b].map(|m| materials.materials[m as usize].rigid);
+            if rigid[0] && rigid[1] {
+                continue;
+            }
+            let margin: Real = if rigid[0] || rigid[1] { 2.0 } else { Real::sqrt(2.0) };
+            let p = materials.pair(a, b);
+            for beta in [p.normal_damping, p.shear_damping] {
+                factor = factor.min(margin * ((1.0 + beta * beta).sqrt() - beta));
+            }
+        }
+    }
+    factor
 }
 
 /// The critical time step of the current configuration (without safety factor) [s];
@@ -154,5 +181,5 @@ pub fn critical_time_step(
             }
         }
     }
-    dt
+    dt * dashpot_factor(materials)
 }
