@@ -107,10 +107,15 @@ fn good_fixtures_and_shipped_scenarios_pass_check() {
 
 #[test]
 fn bad_fixtures_exit_2_with_their_message_and_location() {
-    let files = toml_files("tests/bad");
+    let mut files = toml_files("tests/bad");
     assert!(files.len() >= 20, "bad fixtures missing");
+    // The hostile-input pass of issue 18 (tests/hostile/README.md).
+    let hostile = toml_files("tests/hostile");
+    assert!(hostile.len() >= 200, "hostile fixtures missing");
+    files.extend(hostile);
     for f in files {
-        let src = std::fs::read_to_string(&f).unwrap();
+        // Lossy: one hostile fixture is not UTF-8 on purpose.
+        let src = String::from_utf8_lossy(&std::fs::read(&f).unwrap()).into_owned();
         let expect = src
             .lines()
             .next()

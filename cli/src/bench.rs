@@ -19,7 +19,7 @@ pub struct BenchArgs {
     #[arg(long, default_value = "cpu")]
     backend: String,
     /// Device precision of the GPU backend: f32 or f64.
-    #[arg(long, default_value = "f32")]
+    #[arg(long, default_value = "f32", value_parser = ["f32", "f64"])]
     precision: String,
     /// Pair slots per pebble of the GPU backend.
     #[arg(long, default_value_t = GpuOptions::default().max_neighbours)]

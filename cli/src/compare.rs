@@ -145,6 +145,25 @@ pub fn dem_mean(
     })
 }
 
+/// The soil parameters from flags are held to the rules of the `[compare]` section (hostile pass
+/// D13: `--phi NaN` printed "not valid here" for every method and replaced the run's files).
+fn soil_flags(phi: f64, delta: f64, density: f64) -> Result<(), CliError> {
+    if !(phi > 0.0 && phi < 90.0) {
+        return Err(input(format!("phi = {phi} is invalid: expected 0 < phi < 90 [deg]")));
+    }
+    if !(delta >= 0.0 && delta <= phi) {
+        return Err(input(format!(
+            "delta = {delta} is invalid: expected 0 <= delta <= phi = {phi} [deg]"
+        )));
+    }
+    if !(density.is_finite() && density > 0.0) {
+        return Err(input(format!(
+            "density = {density} is invalid: expected a bulk density > 0 [kg/m^3]"
+        )));
+    }
+    Ok(())
+}
+
 /// The soil parameters of the comparison.
 pub fn soil_params(
     s: &Scenario,
@@ -185,8 +204,29 @@ pub fn run(args: &CompareArgs) -> Result<(), CliError> {
             (args.target.join("scenario.toml"), args.target.clone())
         }
     };
-    let (s, _) = load_scenario(&scenario_file)?;
+    let (s, text) = load_scenario(&scenario_file)?;
     let file = scenario_file.display().to_string();
+    // A run of another scenario beside this one's predictions was printed as a comparison
+    // (hostile pass D14): the run directory's copy of its scenario must be this file.
+    if args.run_dir.is_some() {
+        let ran = dir.join("scenario.toml");
+        match std::fs::read_to_string(&ran) {
+            Ok(t) if t == text => {}
+            Ok(_) => {
+                return Err(input(format!(
+                    "{}: the run in {} was made from another scenario (its scenario.toml differs)",
+                    file,
+                    dir.display()
+                )))
+            }
+            Err(e) => {
+                return Err(input(format!(
+                    "{}: not a run directory: {e}",
+                    ran.display()
+                )))
+            }
+        }
+    }
     let c = s.compare.as_ref();
     if s.blades.is_empty() && s.buckets.len() == 1 {
         return compare_bucket(args, &s, &file, &dir);
@@ -223,6 +263,7 @@ pub fn run(args: &CompareArgs) -> Result<(), CliError> {
         "bulk_density",
         "density",
     )?;
+    soil_flags(phi, delta, density)?;
     let cols = read_columns(
         &dir.join("series.csv"),
         &[
@@ -237,6 +278,12 @@ pub fn run(args: &CompareArgs) -> Result<(), CliError> {
         Some(h) if !(h.is_finite() && h > 0.0) => {
             return Err(input(format!(
                 "--depth {h} is invalid: expected an immersed depth > 0 [m]"
+            )))
+        }
+        Some(h) if h > blade.height * blade.alpha_deg.to_radians().sin() => {
+            return Err(input(format!(
+                "--depth {h} is invalid: expected at most the blade's reach H sin(alpha) = {} m",
+                blade.height * blade.alpha_deg.to_radians().sin()
             )))
         }
         Some(h) => h,
@@ -414,6 +461,7 @@ fn compare_bucket(
         "bulk_density",
         "density",
     )?;
+    soil_flags(phi, delta, density)?;
     let cols = read_columns(
         &dir.join("series.csv"),
         &[

@@ -1,7 +1,9 @@
 //! One run per output directory: `granular run` and `resume` hold `DIR/granular.lock` (the
 //! process id, created atomically) for their lifetime. A second run into the same directory is
 //! refused while the holder lives; the lock of a process that no longer runs (killed with
-//! SIGKILL, a crashed node) is taken over with a message.
+//! SIGKILL, a crashed node) is taken over with a message. The file holds the process id and its
+//! start time (Linux: `/proc/PID/stat`), so that another process that was given the same id
+//! later is not taken for the holder.
 
 use crate::CliError;
 use std::io::Write;
@@ -16,12 +18,30 @@ pub struct RunLock {
     path: PathBuf,
 }
 
-/// Whether a process with this id runs (Linux: `/proc/PID`; elsewhere a lock is never stale).
-fn alive(pid: u32) -> bool {
-    if cfg!(target_os = "linux") {
-        Path::new("/proc").join(pid.to_string()).exists()
-    } else {
-        true
+/// The start time of a running process (clock ticks after boot, field 22 of `/proc/PID/stat`);
+/// `None` when no such process runs, or off Linux.
+fn start_time(pid: u32) -> Option<u64> {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+    // The command name (field 2) is in parentheses and may hold spaces: count after it.
+    let after = &stat[stat.rfind(')')? + 1..];
+    after.split_whitespace().nth(19)?.parse().ok()
+}
+
+/// Whether the holder named by a lock file's text (`PID START`) still runs: a process with the
+/// id and the same start time (Linux; a lock without a start time, of an older granular, by the
+/// id alone). Elsewhere a lock is never stale.
+fn alive(text: &str) -> bool {
+    let mut words = text.split_whitespace();
+    let Some(Ok(pid)) = words.next().map(str::parse::<u32>) else {
+        return false;
+    };
+    if !cfg!(target_os = "linux") {
+        return true;
+    }
+    match (start_time(pid), words.next().map(str::parse::<u64>)) {
+        (None, _) => false,
+        (Some(now), Some(Ok(then))) => now == then,
+        (Some(_), _) => true,
     }
 }
 
@@ -38,14 +58,17 @@ impl RunLock {
                 .open(&path)
             {
                 Ok(mut f) => {
-                    writeln!(f, "{}", std::process::id()).map_err(failed)?;
+                    let pid = std::process::id();
+                    let start = start_time(pid).map_or(String::new(), |t| format!(" {t}"));
+                    writeln!(f, "{pid}{start}").map_err(failed)?;
                     f.sync_all().map_err(failed)?;
                     return Ok(RunLock { path });
                 }
                 Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
                     let text = std::fs::read_to_string(&path).unwrap_or_default();
-                    match text.trim().parse::<u32>() {
-                        Ok(pid) if alive(pid) => {
+                    let holder = text.split_whitespace().next().map(str::parse::<u32>);
+                    match holder.unwrap_or(Ok(0)) {
+                        Ok(pid) if alive(&text) => {
                             return Err(CliError::Input(format!(
                                 "{} is in use by granular process {pid} (its {LOCK_FILE}): one \
                                  run per output directory",
@@ -104,7 +127,13 @@ mod tests {
         std::fs::write(dir.join(LOCK_FILE), "4194305\n").unwrap();
         let taken = RunLock::acquire(&dir, true).unwrap();
         let text = std::fs::read_to_string(dir.join(LOCK_FILE)).unwrap();
-        assert_eq!(text.trim(), std::process::id().to_string());
+        let pid = std::process::id();
+        assert_eq!(text.trim(), format!("{pid} {}", start_time(pid).unwrap()));
+        drop(taken);
+        // A running process that is not the holder: the id reused after the holder died (issue
+        // 18, hostile pass D8: pid 1 in a lock blocked the directory forever).
+        std::fs::write(dir.join(LOCK_FILE), format!("1 {}\n", start_time(1).unwrap() + 1)).unwrap();
+        let taken = RunLock::acquire(&dir, true).unwrap();
         drop(taken);
         let _ = std::fs::remove_dir_all(&dir);
     }

@@ -51,8 +51,9 @@ pub struct RunArgs {
     /// Backend: cpu or gpu (default: simulation.backend).
     #[arg(long)]
     backend: Option<String>,
-    /// GPU precision: f32 or f64 (default: simulation.precision).
-    #[arg(long)]
+    /// GPU precision: f32 or f64 (default: simulation.precision; checked on the CPU backend
+    /// too, which always runs f64).
+    #[arg(long, value_parser = ["f32", "f64"])]
     precision: Option<String>,
     /// No progress bar.
     #[arg(long)]
@@ -189,8 +190,19 @@ fn text_hash(text: &str) -> u64 {
 
 /// Reads and validates a scenario file.
 pub fn load_scenario(file: &Path) -> Result<(Scenario, String), CliError> {
-    let text = std::fs::read_to_string(file).map_err(|e| {
+    let bytes = std::fs::read(file).map_err(|e| {
         CliError::Input(format!("{}: cannot read the scenario: {e}", file.display()))
+    })?;
+    let text = String::from_utf8(bytes).map_err(|e| {
+        // Located at the first byte that is not UTF-8.
+        let valid = &e.as_bytes()[..e.utf8_error().valid_up_to()];
+        let valid = std::str::from_utf8(valid).unwrap_or_default();
+        let line = valid.matches('\n').count() + 1;
+        let col = valid.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+        CliError::Input(format!(
+            "{}:{line}:{col}: the file is not UTF-8 text: expected a TOML file (UTF-8)",
+            file.display()
+        ))
     })?;
     let name = file.display().to_string();
     let s = scenario::parse(&name, &text).map_err(|e| CliError::Input(e.to_string()))?;
@@ -420,7 +432,20 @@ pub fn check(args: &CheckArgs) -> Result<(), CliError> {
     let pebbles = state.particles.pebbles.len();
     println!("{file}: ok (format version {})", s.input.version);
     if !s.input.title.is_empty() {
-        println!("  title:      {}", s.input.title);
+        // Control characters escaped: a title must not drive the terminal (hostile pass D12).
+        let title: String = s
+            .input
+            .title
+            .chars()
+            .map(|c| {
+                if c.is_control() {
+                    c.escape_default().to_string()
+                } else {
+                    c.to_string()
+                }
+            })
+            .collect();
+        println!("  title:      {title}");
     }
     println!(
         "  particles:  {n} bodies ({pebbles} disks) from {} generation request(s), {} material(s), {} clump template(s)",
@@ -521,8 +546,9 @@ pub fn check(args: &CheckArgs) -> Result<(), CliError> {
                 (steps, steps, what)
             }
         };
-        lo += a;
-        hi += b;
+        // Saturating: a stage of 10^300 s or two of 2^63 steps wrapped the total (hostile pass D2).
+        lo = lo.saturating_add(a);
+        hi = hi.saturating_add(b);
         let what = match st.strike_off {
             Some(y) => format!("strike off the bodies above y = {y} m, then {what}"),
             None => what,
@@ -1181,6 +1207,13 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
                 .unwrap_or_else(|| "run".into());
             PathBuf::from("runs").join(stem)
         });
+    // "File exists (os error 17)" said nothing of what was wrong (hostile pass D17).
+    if dir.exists() && !dir.is_dir() {
+        return Err(CliError::Input(format!(
+            "--out {} is invalid: it exists and is not a directory",
+            dir.display()
+        )));
+    }
     if dir.join("checkpoint.bin").exists() && !args.force {
         return Err(CliError::Input(format!(
             "{} already holds a run: continue it with `granular resume {}`, or pass --force to start over",

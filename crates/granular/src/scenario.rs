@@ -951,8 +951,50 @@ pub fn parse(file: &str, text: &str) -> Result<Scenario, ScenarioError> {
             },
         }
     })?;
+    let given: toml::Value = toml::from_str(text).map_err(|e| ScenarioError {
+        file: file.to_string(),
+        line: 0,
+        col: 0,
+        message: e.message().trim().to_string(),
+    })?;
+    if let Ok(parsed) = toml::Value::try_from(&scenario) {
+        array_lengths(&given, &parsed, KeyPath::default())
+            .map_err(|(path, message)| located(file, text, &path, &message))?;
+    }
     validate(&scenario).map_err(|(path, message)| located(file, text, &path, &message))?;
     Ok(scenario)
+}
+
+/// Arrays of a fixed length (a point, a velocity, a pair of names) whose file gives more values
+/// than the key takes are refused: serde reads the first N and dropped the rest silently (issue
+/// 18, hostile pass D3). `given` is the file's value, `parsed` the scenario serialized back.
+fn array_lengths(given: &toml::Value, parsed: &toml::Value, path: KeyPath) -> Result<(), Invalid> {
+    match (given, parsed) {
+        (toml::Value::Table(g), toml::Value::Table(p)) => {
+            for (key, value) in g {
+                if let Some(back) = p.get(key) {
+                    array_lengths(value, back, path.k(key))?;
+                }
+            }
+        }
+        (toml::Value::Array(g), toml::Value::Array(p)) => {
+            if g.len() != p.len() {
+                return bad(
+                    path,
+                    format!(
+                        "{given} is invalid: expected {} values, not {}",
+                        p.len(),
+                        g.len()
+                    ),
+                );
+            }
+            for (k, (value, back)) in g.iter().zip(p).enumerate() {
+                array_lengths(value, back, path.i(k))?;
+            }
+        }
+        _ => {}
+    }
+    Ok(())
 }
 
 /// A [`ScenarioError`] for `path` with `message` (prefixed by the path).
@@ -1073,6 +1115,14 @@ fn region(path: KeyPath, r: [[f64; 2]; 2]) -> Result<(), Invalid> {
 /// The most worker threads a scenario or `--threads` may ask for (more only waits on each
 /// other, and 10^9 hung spawning them).
 pub const MAX_THREADS: usize = 1024;
+
+/// The smallest fixed time step [s]: 10^-12 s still advances a clock of 10^3 s in f64 (whose
+/// resolution there is 1.1e-13 s).
+pub const MIN_TIME_STEP: f64 = 1e-12;
+
+/// The most cells of the analysis's velocity grid (1000 x 1000: finer than one grain a cell for
+/// any bed this tool runs).
+pub const MAX_VELOCITY_CELLS: usize = 1_000_000;
 
 /// Hexagonal packing, the densest of equal disks: pi / (2 sqrt 3).
 const DENSEST_PACKING: f64 = 0.9069;
@@ -1296,7 +1346,17 @@ pub fn validate(s: &Scenario) -> Result<(), Invalid> {
                 "give either time_step or safety_factor, not both",
             )
         }
-        (Some(dt), None) => positive(p.k("time_step"), dt, "a time step [s]")?,
+        (Some(dt), None) => {
+            positive(p.k("time_step"), dt, "a time step [s]")?;
+            // Below this, time would stop advancing (t + dt == t) within the first seconds,
+            // and a stage's step count overflows (hostile pass D10: 5e-324 was accepted).
+            if dt < MIN_TIME_STEP {
+                return bad(
+                    p.k("time_step"),
+                    format!("{dt:e} is invalid: expected a time step >= {MIN_TIME_STEP:e} s"),
+                );
+            }
+        }
         (None, Some(f)) => {
             if !(f > 0.0 && f <= 1.0) {
                 return bad(
@@ -1493,10 +1553,19 @@ pub fn validate(s: &Scenario) -> Result<(), Invalid> {
         );
     }
 
+    let mut pairs_seen = std::collections::HashSet::new();
     for (i, pr) in s.pairs.iter().enumerate() {
         let p = root("pairs").i(i);
         material(p.k("materials").i(0), &pr.materials[0])?;
         material(p.k("materials").i(1), &pr.materials[1])?;
+        // One of two entries for a pair won silently (hostile pass D4).
+        let [a, b] = &pr.materials;
+        if !pairs_seen.insert(if a <= b { (a, b) } else { (b, a) }) {
+            return bad(
+                p.k("materials"),
+                format!("[\"{a}\", \"{b}\"] is given twice: expected one [[pairs]] entry per pair"),
+            );
+        }
         for (k, v) in [
             ("friction", pr.friction),
             ("normal_damping", pr.normal_damping),
@@ -1781,6 +1850,13 @@ pub fn validate(s: &Scenario) -> Result<(), Invalid> {
                 r,
                 &["porosity", "coordination", "stress"],
             )?;
+            // Two equal columns failed the run's HDF5 file after the whole run (hostile pass D6).
+            if m.record[..k].contains(r) {
+                return bad(
+                    p.k("record").i(k),
+                    format!("\"{r}\" is listed twice: expected each quantity once"),
+                );
+            }
         }
     }
 
@@ -1862,6 +1938,16 @@ pub fn validate(s: &Scenario) -> Result<(), Invalid> {
         }
         for (k, m) in st.motion.iter().enumerate() {
             let p = p.k("motion").i(k);
+            // The last of two motions of one wall won silently (hostile pass D5).
+            if st.motion[..k].iter().any(|earlier| earlier.wall == m.wall) {
+                return bad(
+                    p.k("wall"),
+                    format!(
+                        "\"{}\" is moved twice in this stage: expected one motion per wall",
+                        m.wall
+                    ),
+                );
+            }
             if let Some(k) = tool_kind(s, &m.wall) {
                 match (&m.velocity, &m.profile) {
                     (Some(_), Some(_)) => {
@@ -2076,6 +2162,17 @@ fn analysis(s: &Scenario, a: &AnalysisSpec) -> Result<(), Invalid> {
             );
         }
     }
+    // Cells are allocated per sample; a grid beyond this aborted on allocation or wrapped its
+    // cell count after the whole run (issue 18, hostile pass D7).
+    let [nx, ny] = a.velocity_cells;
+    if nx.saturating_mul(ny) > MAX_VELOCITY_CELLS {
+        return bad(
+            p.k("velocity_cells"),
+            format!(
+                "[{nx}, {ny}] is invalid: expected at most {MAX_VELOCITY_CELLS} cells in all (nx ny)"
+            ),
+        );
+    }
     non_negative(p.k("force_chain_min"), a.force_chain_min, "force_chain_min")?;
     positive(p.k("moving_zone_pdr"), a.moving_zone_pdr, "moving_zone_pdr")?;
     if !(a.repose_deg > 0.0 && a.repose_deg < 90.0) {
@@ -2108,7 +2205,7 @@ fn analysis(s: &Scenario, a: &AnalysisSpec) -> Result<(), Invalid> {
         t.filter_time_constant,
         "filter_time_constant [s]",
     )?;
-    finite(p.k("bearing_friction"), t.bearing_friction)?;
+    non_negative(p.k("bearing_friction"), t.bearing_friction, "bearing_friction [N]")?;
     one_of(p.k("method"), &t.method, &["first", "second"])
 }
 
