@@ -2,7 +2,8 @@
 //!
 //! The library of the granular toolkit: what a scenario file says and how it is checked
 //! ([`scenario`]), the simulation state it builds ([`build`]), the backend that steps it
-//! ([`stepper`]), and the frames a run keeps ([`frame`]). The `granular` command-line tool and
+//! ([`stepper`]), a step-wise run with its progress and checkpoint ([`run`]), its series
+//! ([`series`]), frames ([`frame`]) and the particle samples of the rig analyses ([`samples`]). The `granular` command-line tool and
 //! the Python package are shells around this API; the engine, the rig and the soil mechanics are
 //! re-exported as [`core`], [`rig`] and [`soil_mech`].
 //!
@@ -21,7 +22,10 @@
 pub mod build;
 pub mod error;
 pub mod frame;
+pub mod run;
+pub mod samples;
 pub mod scenario;
+pub mod series;
 pub mod stepper;
 
 pub use error::Error;

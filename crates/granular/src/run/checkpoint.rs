@@ -1,0 +1,70 @@
+//! The run checkpoint, `DIR/checkpoint.bin`: the format tag, the progress (bincode, with its
+//! length), the engine's checkpoint of the state, and a CRC-32 of everything after the tag. A
+//! damaged file is refused; one whose progress does not fit its scenario too
+//! ([`Progress::check_against`]).
+
+use super::Progress;
+use crate::Error;
+use granular_core::checkpoint;
+use granular_core::state::State;
+use std::path::Path;
+
+/// The checkpoint's name in a run directory.
+pub const CHECKPOINT_FILE: &str = "checkpoint.bin";
+
+const RUN_MAGIC: &[u8; 8] = b"GRNRUN03";
+
+/// Writes DIR/checkpoint.bin atomically: the progress and the state, with a CRC-32 of both.
+pub fn write_checkpoint(dir: &Path, state: &State, p: &Progress) -> Result<(), Error> {
+    let prog = bincode::serialize(p).map_err(|e| Error::Run(e.to_string()))?;
+    let st = checkpoint::to_bytes(state)?;
+    let mut bytes = RUN_MAGIC.to_vec();
+    bytes.extend((prog.len() as u64).to_le_bytes());
+    bytes.extend(prog);
+    bytes.extend(st);
+    // The progress is covered too (the state has its own): a damaged file is refused on resume.
+    let sum = checkpoint::checksum(&bytes[RUN_MAGIC.len()..]);
+    bytes.extend(sum);
+    checkpoint::write_atomic(&dir.join(CHECKPOINT_FILE), &bytes)?;
+    Ok(())
+}
+
+/// Reads DIR/checkpoint.bin.
+pub fn read_checkpoint(dir: &Path) -> Result<(Progress, State), Error> {
+    let path = dir.join(CHECKPOINT_FILE);
+    let bytes = std::fs::read(&path).map_err(|e| {
+        Error::Input(format!(
+            "{}: no checkpoint to resume from: {e}",
+            path.display()
+        ))
+    })?;
+    let bad = || Error::Input(format!("{}: not a granular run checkpoint", path.display()));
+    if bytes.starts_with(b"GRNRUN01") || bytes.starts_with(b"GRNRUN02") {
+        return Err(Error::Input(format!(
+            "{}: a checkpoint of an older granular (without a checksum): rerun the scenario with --force",
+            path.display()
+        )));
+    }
+    if bytes.len() < 8 || &bytes[..8] != RUN_MAGIC {
+        return Err(bad());
+    }
+    let damaged = || {
+        Error::Input(format!(
+            "{}: the checkpoint is damaged (its checksum does not match): it cannot be resumed; \
+             rerun the scenario with --force",
+            path.display()
+        ))
+    };
+    let body = checkpoint::verified(&bytes[8..]).ok_or_else(damaged)?;
+    if body.len() < 8 {
+        return Err(damaged());
+    }
+    let n = u64::from_le_bytes(body[..8].try_into().unwrap());
+    let n = usize::try_from(n)
+        .ok()
+        .filter(|&n| n <= body.len() - 8)
+        .ok_or_else(damaged)?;
+    let p: Progress = bincode::deserialize(&body[8..8 + n]).map_err(|_| damaged())?;
+    let st = checkpoint::from_bytes(&body[8 + n..]).map_err(|_| damaged())?;
+    Ok((p, st))
+}

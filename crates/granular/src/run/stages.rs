@@ -1,0 +1,95 @@
+//! The stages of a run: applying a stage's motions, deciding whether it is done (steps,
+//! duration, or a settled unbalanced-force ratio) and how many steps are left.
+
+use super::Progress;
+use crate::build;
+use crate::scenario::Scenario;
+use crate::Error;
+use granular_core::state::State;
+
+/// Gives the walls the motions of `stage` (their profiles start now).
+pub fn apply_stage_motions(s: &Scenario, stage: usize, state: &mut State) -> Result<(), Error> {
+    let t0 = state.time;
+    for m in &s.stages[stage].motion {
+        let id = state.walls.body_id(&m.wall)?;
+        let b = &mut state.walls.bodies[id as usize];
+        b.motion.profile = build::profile(m.velocity, m.profile.as_ref(), t0);
+    }
+    Ok(())
+}
+
+/// Where the current stage stands.
+pub enum StageState {
+    /// It is done.
+    Done {
+        /// Settle stages: the last unbalanced-force ratio.
+        ratio: Option<f64>,
+        /// Settle stages: whether the ratio was reached.
+        converged: Option<bool>,
+    },
+    /// Steps to the next decision point.
+    Steps(u64),
+}
+
+/// Whether the current stage is done, else the steps to its next decision point.
+pub fn stage_state(s: &Scenario, p: &Progress, state: &State) -> StageState {
+    let st = &s.stages[p.stage];
+    let log = p.stages.last().expect("stage started");
+    let done = state.step - log.start_step;
+    match st.kind.as_str() {
+        "settle" => {
+            let max = st.max_steps.unwrap_or(0);
+            if done > 0 && done % st.check_every == 0 || done >= max {
+                let r = p.last_ratio.unwrap_or(f64::INFINITY);
+                let converged = r < st.ratio.unwrap_or(0.0) && done >= st.min_steps.unwrap_or(0);
+                if converged || done >= max {
+                    return StageState::Done {
+                        ratio: p.last_ratio,
+                        converged: Some(converged),
+                    };
+                }
+            }
+            let to_check = st.check_every - done % st.check_every;
+            StageState::Steps(to_check.min(max - done))
+        }
+        _ => match (st.steps, st.duration) {
+            (Some(n), _) => {
+                if done >= n {
+                    StageState::Done {
+                        ratio: None,
+                        converged: None,
+                    }
+                } else {
+                    StageState::Steps(n - done)
+                }
+            }
+            (None, Some(d)) => {
+                let elapsed = state.time - log.start_time;
+                let dt = state.dt.max(f64::MIN_POSITIVE);
+                if elapsed >= d - 0.5 * dt {
+                    StageState::Done {
+                        ratio: None,
+                        converged: None,
+                    }
+                } else {
+                    StageState::Steps((((d - elapsed) / dt).round() as u64).max(1))
+                }
+            }
+            _ => StageState::Done {
+                ratio: None,
+                converged: None,
+            },
+        },
+    }
+}
+
+/// The steps a stage takes (a settle stage: at most).
+pub fn stage_len(s: &Scenario, stage: usize, dt: f64) -> u64 {
+    let st = &s.stages[stage];
+    match (st.kind.as_str(), st.steps, st.duration) {
+        ("settle", _, _) => st.max_steps.unwrap_or(0),
+        (_, Some(n), _) => n,
+        (_, None, Some(d)) => (d / dt.max(f64::MIN_POSITIVE)).round() as u64,
+        _ => 0,
+    }
+}
