@@ -527,3 +527,6 @@ fn drive(
     p.wall_clock_s = clock0 + started.elapsed().as_secs_f64();
     Ok(Advance::Finished)
 }
+
+#[cfg(test)]
+mod tests;

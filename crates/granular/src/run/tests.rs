@@ -1,0 +1,169 @@
+//! The run loop on the small shipped bed `tests/good/tiny_push.toml` (a settle stage of 5,000
+//! to 20,000 steps, then a 3,000-step push): stage transitions, a strike-off, pausing, the
+//! checkpoint round trip and stopping.
+
+use super::*;
+
+fn tiny_push() -> String {
+    std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../tests/good/tiny_push.toml"
+    ))
+    .unwrap()
+}
+
+fn new_run(text: &str) -> Run {
+    let s = scenario::parse("tiny_push.toml", text).unwrap();
+    Run::new(s, text.to_string(), "tiny_push.toml", "cpu", 1, "f64").unwrap()
+}
+
+/// Records what the observer is told.
+#[derive(Default)]
+struct Log {
+    started: Vec<(String, u64, usize, f64)>,
+    finished: Vec<String>,
+    frames: usize,
+    checkpoints: Vec<u64>,
+    stop_after: Option<usize>,
+    chunks: usize,
+}
+
+impl Observer for Log {
+    fn stage_started(&mut self, v: &View) {
+        let top = v.state.particles.bodies.pos.iter().map(|p| p.y).fold(f64::MIN, f64::max);
+        let log = v.progress.stages.last().unwrap();
+        self.started.push((
+            log.name.clone(),
+            v.state.step,
+            v.state.particles.bodies.len(),
+            top,
+        ));
+    }
+    fn stage_finished(&mut self, v: &View) {
+        self.finished.push(v.progress.stages.last().unwrap().name.clone());
+    }
+    fn stepped(&mut self, _v: &View) {
+        self.chunks += 1;
+    }
+    fn frame(&mut self, _v: &View) -> Result<(), Error> {
+        self.frames += 1;
+        Ok(())
+    }
+    fn checkpoint(&mut self, v: &View) -> Result<(), Error> {
+        self.checkpoints.push(v.state.step);
+        Ok(())
+    }
+    fn stop(&self) -> bool {
+        self.stop_after.is_some_and(|n| self.chunks >= n)
+    }
+}
+
+/// Stages follow one another at the step the last ended; the settle stage ends settled (ratio
+/// below 0.02, at least its 5,000 steps) or at its 20,000, the push after exactly 3,000 steps;
+/// a checkpoint is due every 1,000 steps and a frame every 2,000.
+#[test]
+fn stages_follow_one_another_and_end_where_they_say() {
+    let mut run = new_run(&tiny_push());
+    let mut log = Log::default();
+    assert_eq!(run.advance(&mut log, None).unwrap(), Advance::Finished);
+    let p = run.progress();
+    assert_eq!(log.finished, ["fill", "push"]);
+    assert_eq!(p.stages.len(), 2);
+    let (fill, push) = (&p.stages[0], &p.stages[1]);
+    assert_eq!(fill.start_step, 0);
+    let settled = fill.converged == Some(true);
+    let fill_steps = fill.end_step - fill.start_step;
+    assert!(fill_steps >= 5_000 && fill_steps <= 20_000, "{fill_steps}");
+    assert!(settled == (fill.ratio.unwrap() < 0.02), "{fill:?}");
+    assert!(settled || fill_steps == 20_000);
+    assert_eq!(push.start_step, fill.end_step);
+    assert_eq!(push.end_step - push.start_step, 3_000);
+    assert_eq!(run.state().step, push.end_step);
+    let every_1000: Vec<u64> = (1..=push.end_step / 1_000).map(|k| 1_000 * k).collect();
+    assert_eq!(log.checkpoints, every_1000);
+    // Frame 0 at the start, then every 2,000 steps.
+    assert_eq!(p.frames.len(), 1 + log.frames);
+    assert_eq!(log.frames as u64, push.end_step / 2_000);
+    assert!(p.frames.iter().skip(1).all(|f| f.step % 2_000 == 0));
+    // A row every 100 steps, each with every column.
+    assert_eq!(p.rows.len() as u64, push.end_step / 100);
+    assert!(p.rows.iter().all(|r| r.len() == p.columns.len()));
+}
+
+/// A stage's strike-off removes every body whose centre is above the level before the stage's
+/// first step, and the stage log counts them.
+#[test]
+fn a_strike_off_removes_the_bodies_above_its_level_at_the_stage_start() {
+    let level = 0.012;
+    let text = tiny_push().replace(
+        "name = \"push\"\ntype = \"run\"",
+        &format!("name = \"push\"\ntype = \"run\"\nstrike_off = {level}"),
+    );
+    assert!(text.contains("strike_off"));
+    let mut run = new_run(&text);
+    let mut log = Log::default();
+    run.advance(&mut log, None).unwrap();
+    let (fill, push) = (&log.started[0], &log.started[1]);
+    let struck = run.progress().stages[1].struck_off.unwrap();
+    assert!(struck > 0, "the settled bed reaches above {level} m");
+    assert_eq!(push.2, fill.2 - struck);
+    assert!(push.3 <= level, "highest centre {} above {level}", push.3);
+    assert!(run.progress().stages[0].struck_off.is_none());
+}
+
+/// Pausing, checkpointing, reading the checkpoint back and resuming it on a new run gives the
+/// bitwise state and series of the straight run.
+#[test]
+fn a_paused_checkpointed_and_resumed_run_is_the_straight_run() {
+    let text = tiny_push();
+    let mut straight = new_run(&text);
+    straight.advance(&mut Quiet, None).unwrap();
+    straight.complete().unwrap();
+
+    let mut first = new_run(&text);
+    assert_eq!(first.advance(&mut Quiet, Some(7_350)).unwrap(), Advance::Paused);
+    assert_eq!(first.state().step, 7_350);
+    let dir = std::env::temp_dir().join(format!("granular-run-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    write_checkpoint(&dir, first.state(), first.progress()).unwrap();
+    let (progress, state) = read_checkpoint(&dir).unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    // Bitwise (the series holds NaN ratios before the first contact, which == would refuse).
+    let encoded = |p: &Progress| bincode::serialize(p).unwrap();
+    assert_eq!(encoded(&progress), encoded(first.progress()));
+    let s = scenario::parse("tiny_push.toml", &text).unwrap();
+    let mut second = Run::resume(s, text.clone(), progress, state, "cpu", 2, "f64").unwrap();
+    assert_eq!(second.advance(&mut Quiet, None).unwrap(), Advance::Finished);
+    second.complete().unwrap();
+    assert_eq!(second.state().state_hash(), straight.state().state_hash());
+    let bits = |rows: &[Vec<f64>]| -> Vec<u64> { rows.iter().flatten().map(|v| v.to_bits()).collect() };
+    assert_eq!(bits(&second.progress().rows), bits(&straight.progress().rows));
+    assert_eq!(second.progress().stages, straight.progress().stages);
+}
+
+/// An observer's stop ends the run after the chunk it was asked at, with a checkpoint due
+/// first; a resume of another scenario text is refused.
+#[test]
+fn a_stop_is_checkpointed_and_another_scenario_is_not_resumed() {
+    let text = tiny_push();
+    let mut run = new_run(&text);
+    let mut log = Log {
+        stop_after: Some(3),
+        ..Log::default()
+    };
+    assert_eq!(run.advance(&mut log, None).unwrap(), Advance::Stopped);
+    assert_eq!(log.chunks, 3);
+    assert_eq!(log.checkpoints.last(), Some(&run.state().step));
+    let edited = text.replace("steps = 3000", "steps = 3001");
+    let s = scenario::parse("tiny_push.toml", &edited).unwrap();
+    let refused = Run::resume(
+        s,
+        edited,
+        run.progress().clone(),
+        run.state().clone(),
+        "cpu",
+        1,
+        "f64",
+    );
+    assert!(matches!(refused, Err(Error::Input(m)) if m.contains("scenario differs")));
+}
