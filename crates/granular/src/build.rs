@@ -164,7 +164,7 @@ pub fn build_state(s: &Scenario) -> std::result::Result<State, BuildError> {
         .materials
         .iter()
         .map(|m| {
-            let law = LawKind::from_name(&m.law).unwrap_or_default();
+            let law = LawKind::from_name(&m.law).expect("a registered law (validated)");
             let mut out = match law {
                 LawKind::HertzMindlin => Material::hertz(
                     &m.name,

@@ -6,6 +6,7 @@
 //! [`validate`] checks values and cross-references and names the offending key by its path,
 //! which is located in the text with `toml_edit`'s spans.
 
+use granular_core::contact::LawKind;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
@@ -252,7 +253,7 @@ pub struct ParticleSpec {
     /// "rain" (random non-overlapping placement) or "lattice".
     #[serde(default = "default_method")]
     pub method: String,
-    /// Region `[[x0, y0], [x1, y1]]` [m] (lattice: x0..x1 across, rows from y0 up).
+    /// Region `[[x0, y0], [x1, y1]]` [m] (lattice: x0..x1 across, rows upward from y0 + 1.5 spacing).
     pub region: [[f64; 2]; 2],
     /// Number of grains.
     pub count: Option<usize>,
@@ -1444,7 +1445,10 @@ pub fn validate(s: &Scenario) -> Result<(), Invalid> {
     )?;
     for (i, m) in s.materials.iter().enumerate() {
         let p = p.i(i);
-        one_of(p.k("law"), &m.law, &["linear", "hertz_mindlin"])?;
+        // The names of the core's law registry, not a second list.
+        let laws: Vec<&str> = LawKind::ALL.iter().map(|l| l.name()).collect();
+        one_of(p.k("law"), &m.law, &laws)?;
+        let law = LawKind::from_name(&m.law).expect("a registered law, checked above");
         if m.rigid {
             forbid(
                 p.k("density"),
@@ -1462,8 +1466,8 @@ pub fn validate(s: &Scenario) -> Result<(), Invalid> {
                 "density [kg/m^3]",
             )?;
         }
-        match m.law.as_str() {
-            "linear" => {
+        match law {
+            LawKind::Linear => {
                 forbid(
                     p.k("shear_modulus"),
                     &m.shear_modulus,
@@ -1490,7 +1494,7 @@ pub fn validate(s: &Scenario) -> Result<(), Invalid> {
                     )?;
                 }
             }
-            _ => {
+            LawKind::HertzMindlin => {
                 forbid(p.k("kn"), &m.kn, "kn is for law = \"linear\"")?;
                 forbid(p.k("ks"), &m.ks, "ks is for law = \"linear\"")?;
                 if !m.rigid {
