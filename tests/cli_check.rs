@@ -541,3 +541,52 @@ fn threads_beyond_the_bound_are_refused() {
     }
     assert!(!out.exists(), "nothing written");
 }
+
+/// `--set KEY=VALUE` overrides a key, checked like the file's own (issue 17: a sweep should not
+/// have to write files): a stage's steps by the stage's name, the seed, an inline table's
+/// member; a bad value or an entry that does not exist is exit 2 naming it; `run` records the
+/// overridden text as the run's scenario.toml.
+#[test]
+fn set_overrides_keys_checked_like_the_files_own() {
+    let o = run(&[
+        "check",
+        "--no-timing",
+        "tests/good/tiny_push.toml",
+        "--set",
+        "stages[push].steps=10",
+        "--set",
+        "simulation.seed=3",
+    ]);
+    let t = text(&o);
+    assert_eq!(o.status.code(), Some(0), "{t}");
+    assert!(t.contains("push: run 10 steps"), "{t}");
+    for (set, expect) in [
+        ("simulation.seed=-3", "tiny_push.toml:"),
+        ("simulation.sed=3", "unknown field `sed`"),
+        ("simulation.backend=gpux", "simulation.backend: \"gpux\" is not known"),
+        ("stages[9].steps=1", "stages[9] is out of range: the scenario has 2 [[stages]] entries"),
+        ("materials[wood].kn=1", "no [[materials]] entry is named \"wood\""),
+        ("seed", "--set seed is invalid: expected KEY=VALUE"),
+    ] {
+        let o = run(&["check", "tests/good/tiny_push.toml", "--set", set]);
+        let t = text(&o);
+        assert_eq!(o.status.code(), Some(2), "{set}: {t}");
+        assert!(t.contains(expect) && !t.contains("panicked"), "{set}: {t}");
+    }
+    let out = scratch("set-override").join("run");
+    let o = run_scenario(
+        "tests/good/tiny_push.toml",
+        &out,
+        &["--set", "stages[push].steps=500"],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let recorded = std::fs::read_to_string(out.join("scenario.toml")).unwrap();
+    assert!(recorded.contains("steps = 500"), "{recorded}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let push = &summary["stages"][1];
+    assert_eq!(
+        push["end_step"].as_u64().unwrap() - push["start_step"].as_u64().unwrap(),
+        500
+    );
+}

@@ -16,6 +16,25 @@ fn potential_scale(s: &State) -> f64 {
     (0..b.len()).map(|k| b.mass[k] * 9.81 * 0.1).sum()
 }
 
+/// Whether `state` stepped `steps` times at the fixed step `dt` blows up: an instability error,
+/// or more kinetic energy than the whole bed could ever release by falling 0.1 m.
+fn blows_up_at(state: &State, dt: f64, steps: u64) -> bool {
+    let mut fast = state.clone();
+    fast.params.time_step = TimeStep::Fixed(dt);
+    fast.params.allow_unstable_time_step = true;
+    fast.dt = 0.0;
+    let mut cpu = CpuBackend::new(1).unwrap();
+    cpu.upload(&fast).unwrap();
+    match cpu.step(steps) {
+        Err(GranularError::Unstable { .. }) => true,
+        Err(e) => panic!("unexpected error {e}"),
+        Ok(_) => {
+            cpu.download(&mut fast).unwrap();
+            fast.energy.kinetic() > 10.0 * potential_scale(&fast)
+        }
+    }
+}
+
 #[test]
 fn automatic_time_step_is_stable_and_four_times_it_is_not() {
     let settled = bed();
@@ -31,23 +50,10 @@ fn automatic_time_step_is_stable_and_four_times_it_is_not() {
     );
     let estimate = s.dt;
 
-    let mut fast = settled.clone();
-    fast.params.time_step = TimeStep::Fixed(4.0 * estimate);
-    fast.params.allow_unstable_time_step = true;
-    fast.dt = 0.0;
-    let mut cpu = CpuBackend::new(1).unwrap();
-    cpu.upload(&fast).unwrap();
-    let blew_up = match cpu.step(20_000) {
-        Err(GranularError::Unstable { .. }) => true,
-        Err(e) => panic!("unexpected error {e}"),
-        Ok(_) => {
-            let mut out = fast.clone();
-            cpu.download(&mut out).unwrap();
-            // More kinetic energy than the whole bed could ever release by falling 0.1 m.
-            out.energy.kinetic() > 10.0 * potential_scale(&out)
-        }
-    };
-    assert!(blew_up, "4 x the critical estimate must be unstable");
+    assert!(
+        blows_up_at(&settled, 4.0 * estimate, 20_000),
+        "4 x the critical estimate must be unstable"
+    );
 }
 
 #[test]
@@ -93,20 +99,9 @@ fn stiff_dashpots_shorten_the_automatic_time_step() {
             s.energy.kinetic(),
             potential_scale(&s)
         );
-        let mut at_undamped = damped.clone();
-        at_undamped.params.time_step = TimeStep::Fixed(undamped_dt);
-        at_undamped.params.allow_unstable_time_step = true;
-        let mut cpu = CpuBackend::new(1).unwrap();
-        cpu.upload(&at_undamped).unwrap();
-        let blew_up = match cpu.step(5_000) {
-            Err(GranularError::Unstable { .. }) => true,
-            Err(e) => panic!("unexpected error {e}"),
-            Ok(_) => {
-                let mut out = at_undamped.clone();
-                cpu.download(&mut out).unwrap();
-                out.energy.kinetic() > 10.0 * potential_scale(&out)
-            }
-        };
-        assert!(blew_up, "beta {beta}: the undamped estimate must be unstable");
+        assert!(
+            blows_up_at(&damped, undamped_dt, 5_000),
+            "beta {beta}: the undamped estimate must be unstable"
+        );
     }
 }

@@ -11,7 +11,7 @@ use crate::stepper::Stepper;
 use crate::CliError;
 use granular::run::{Advance, Observer, Run, View};
 pub use granular::run::{
-    check_backend, initial_state, load_scenario, read_checkpoint, scenario_backend, Progress,
+    check_backend, initial_state, load_scenario, load_scenario_with, read_checkpoint, scenario_backend, Progress,
     RemovalLog, StageLog,
 };
 use std::path::{Path, PathBuf};
@@ -29,6 +29,10 @@ pub struct CheckArgs {
     /// Skip the short timing run used for the run-time estimate.
     #[arg(long)]
     no_timing: bool,
+    /// Override a key of the scenario, checked like the file's own (repeatable), e.g.
+    /// `--set simulation.seed=3`, `--set materials[corn].friction=0.3`.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
 }
 
 /// Arguments of `granular run`.
@@ -55,6 +59,10 @@ pub struct RunArgs {
     /// Overwrite a directory that already holds a run.
     #[arg(long)]
     force: bool,
+    /// Override a key of the scenario, checked like the file's own (repeatable); the run's
+    /// scenario.toml records the result.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
 }
 
 /// Arguments of `granular resume`.
@@ -72,7 +80,7 @@ pub struct ResumeArgs {
 
 /// `granular check FILE`.
 pub fn check(args: &CheckArgs) -> Result<(), CliError> {
-    let (s, text) = load_scenario(&args.file)?;
+    let (s, text) = load_scenario_with(&args.file, &args.set)?;
     let file = args.file.display().to_string();
     scenario_backend(&s, &text, &file)?;
     let state = initial_state(&s, &text, &file)?;
@@ -496,7 +504,7 @@ fn execute(sess: &Session, mut run: Run) -> Result<(), CliError> {
 
 /// `granular run FILE`.
 pub fn run(args: &RunArgs) -> Result<(), CliError> {
-    let (s, text) = load_scenario(&args.file)?;
+    let (s, text) = load_scenario_with(&args.file, &args.set)?;
     let file = args.file.display().to_string();
     match &args.backend {
         Some(b) => check_backend(b)?,

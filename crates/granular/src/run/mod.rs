@@ -33,6 +33,12 @@ use std::time::Instant;
 
 /// Reads and validates a scenario file.
 pub fn load_scenario(file: &Path) -> Result<(Scenario, String), Error> {
+    load_scenario_with(file, &[])
+}
+
+/// Reads a scenario file, applies `KEY=VALUE` overrides ([`scenario::with_overrides`]) and
+/// validates the result; the text returned is what a run records as its scenario.
+pub fn load_scenario_with(file: &Path, overrides: &[String]) -> Result<(Scenario, String), Error> {
     let bytes = std::fs::read(file).map_err(|e| {
         Error::Input(format!("{}: cannot read the scenario: {e}", file.display()))
     })?;
@@ -47,6 +53,8 @@ pub fn load_scenario(file: &Path) -> Result<(Scenario, String), Error> {
             file.display()
         ))
     })?;
+    let text = scenario::with_overrides(&text, overrides)
+        .map_err(|e| Error::Input(format!("{}: {e}", file.display())))?;
     let name = file.display().to_string();
     let s = scenario::parse(&name, &text).map_err(|e| Error::Input(e.to_string()))?;
     Ok((s, text))
