@@ -590,3 +590,52 @@ fn set_overrides_keys_checked_like_the_files_own() {
         500
     );
 }
+
+/// What a new user ran into with `granular soil` (issue 17): `chart --alpha 45` drew 60-90 deg
+/// and ignored it (now: only 45), `optimum-rake` listed an `--alpha` it did not use and a
+/// chart a `--depth` it sweeps (now refused, exit 2), and `--delta` defaulted to a smooth blade
+/// while `--phi` defaulted to corn (now corn on steel, 14.3 deg, for both).
+#[test]
+fn soil_flags_say_what_they_do() {
+    let out = scratch("soil_flags").join("chart");
+    let o = run(&[
+        "soil",
+        "chart",
+        "--alpha",
+        "45",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let csv = std::fs::read_to_string(out.join("chart.csv")).unwrap();
+    let angles: std::collections::BTreeSet<&str> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(1).unwrap())
+        .collect();
+    assert_eq!(angles.into_iter().collect::<Vec<_>>(), ["45"], "{csv}");
+    for (args, expected) in [
+        (
+            vec!["soil", "optimum-rake", "--alpha", "45"],
+            "--alpha 45 is not used: optimum-rake finds the rake angle itself",
+        ),
+        (
+            vec!["soil", "chart", "--depth", "0.1", "--out", out.to_str().unwrap()],
+            "--depth 0.1 is not used: the chart sweeps h / H",
+        ),
+    ] {
+        let o = run(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", text(&o));
+        assert!(text(&o).contains(expected), "{args:?}: {}", text(&o));
+    }
+    let fx = |extra: &[&str]| -> f64 {
+        let mut args = vec!["soil", "coulomb", "--json"];
+        args.extend_from_slice(extra);
+        let o = run(&args);
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+        let v: serde_json::Value = serde_json::from_str(&String::from_utf8_lossy(&o.stdout)).unwrap();
+        v["Fx"].as_f64().unwrap()
+    };
+    assert_eq!(fx(&[]), fx(&["--delta", "14.3"]));
+    assert!(fx(&[]) > fx(&["--delta", "0"]), "a rough blade pushes harder");
+}

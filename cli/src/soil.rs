@@ -48,7 +48,7 @@ pub enum SoilCmd {
     },
     /// Fig. 5.14-style charts: F/(gamma B H^2) versus h/H (PNG per method + CSV).
     Chart {
-        /// Soil and blade parameters (alpha and depth are swept).
+        /// Soil and blade parameters (alpha: only that angle; depth: swept).
         #[command(flatten)]
         p: ParamArgs,
         /// Blade height H [m].
@@ -78,15 +78,17 @@ pub struct ParamArgs {
     /// Internal friction angle [deg].
     #[arg(long, allow_negative_numbers = true, default_value_t = 26.4)]
     pub phi: f64,
-    /// Blade-material friction angle [deg].
-    #[arg(long, allow_negative_numbers = true, default_value_t = 0.0)]
+    /// Blade-material friction angle [deg] (default: corn on steel, as phi's default is corn's;
+    /// a smooth blade is --delta 0).
+    #[arg(long, allow_negative_numbers = true, default_value_t = 14.3)]
     pub delta: f64,
-    /// Rake angle from the horizontal [deg] (90 = vertical).
-    #[arg(long, allow_negative_numbers = true, default_value_t = 90.0)]
-    pub alpha: f64,
-    /// Immersed depth h [m].
-    #[arg(long, allow_negative_numbers = true, default_value_t = 0.2)]
-    pub depth: f64,
+    /// Rake angle from the horizontal [deg] (default 90 = vertical; chart: only this angle
+    /// instead of 60, 70, 80 and 90; optimum-rake finds it and takes none).
+    #[arg(long, allow_negative_numbers = true)]
+    pub alpha: Option<f64>,
+    /// Immersed depth h [m] (default 0.2; chart sweeps h / H and takes none).
+    #[arg(long, allow_negative_numbers = true)]
+    pub depth: Option<f64>,
     /// Blade width B [m].
     #[arg(long, allow_negative_numbers = true, default_value_t = 0.2)]
     pub width: f64,
@@ -122,8 +124,8 @@ impl ParamArgs {
         SoilParams {
             phi_deg: self.phi,
             delta_deg: self.delta,
-            alpha_deg: self.alpha,
-            depth: self.depth,
+            alpha_deg: self.alpha.unwrap_or(DEFAULT_ALPHA_DEG),
+            depth: self.depth.unwrap_or(DEFAULT_DEPTH_M),
             width: self.width,
             density: self.density,
             cohesion: self.cohesion,
@@ -233,6 +235,12 @@ impl SoilCmd {
     }
 }
 
+/// The rake angle without --alpha [deg]: a vertical blade.
+const DEFAULT_ALPHA_DEG: f64 = 90.0;
+
+/// The immersed depth without --depth [m].
+const DEFAULT_DEPTH_M: f64 = 0.2;
+
 /// The widest rake angle any method takes [deg]; each method checks its own range again.
 const ALPHA_MAX_DEG: f64 = 180.0;
 
@@ -290,6 +298,12 @@ pub fn run(args: &SoilArgs) -> Result<(), SoilCliError> {
             print_force(&s.force, a.json, m)
         }
         SoilCmd::OptimumRake { p, method: name } => {
+            // The sweep finds the angle: a given one was listed and silently unused (issue 17).
+            if let Some(alpha) = p.alpha {
+                return Err(SoilCliError::Usage(format!(
+                    "--alpha {alpha} is not used: optimum-rake finds the rake angle itself"
+                )));
+            }
             let m = method(name)?;
             let (alpha, fx) = optimum_rake_angle(m, &p.params())?;
             if p.json {
@@ -320,12 +334,22 @@ fn chart(a: &ParamArgs, hh: f64, out: &Path) -> Result<(), SoilCliError> {
             "blade height = {hh} m: expected > 0"
         )));
     }
+    if let Some(depth) = a.depth {
+        return Err(SoilCliError::Usage(format!(
+            "--depth {depth} is not used: the chart sweeps h / H from 0.1 to 0.75"
+        )));
+    }
+    // The asked rake angle, or the thesis's four (issue 17: --alpha was silently ignored).
+    let angles = match a.alpha {
+        Some(alpha) => vec![alpha],
+        None => vec![60.0, 70.0, 80.0, 90.0],
+    };
     std::fs::create_dir_all(out).map_err(io_err(out))?;
     let base = a.params();
     let mut csv = String::from("method,alpha_deg,h_over_H,F_over_gamma_B_H2,Fx_over_gamma_B_H2\n");
     for m in [Method::Coulomb, Method::LogSpiral, Method::Characteristics] {
         let mut series = Vec::new();
-        for (i, alpha) in [60.0, 70.0, 80.0, 90.0].into_iter().enumerate() {
+        for (i, &alpha) in angles.iter().enumerate() {
             let mut pts = Vec::new();
             for k in 1..=14 {
                 let d = 0.05 * k as f64 + 0.05;
