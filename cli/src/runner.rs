@@ -160,7 +160,7 @@ pub fn check(args: &CheckArgs) -> Result<(), CliError> {
             b.alpha_deg,
             b.depth,
             b.tip_x,
-            b.surface_y - b.depth,
+            short(b.surface_y - b.depth),
             tool_motion(&b.velocity, &b.profile)
         );
     }
@@ -258,6 +258,18 @@ pub fn check(args: &CheckArgs) -> Result<(), CliError> {
         s.output.checkpoint_every
     );
     Ok(())
+}
+
+/// A computed length as a reader wants it: 12 decimals at most, trailing zeros dropped (issue
+/// 17: `check` printed the blade tip at `0.05000000000000002`).
+fn short(v: f64) -> String {
+    let s = format!("{v:.12}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" {
+        "0".into()
+    } else {
+        s.into()
+    }
 }
 
 /// Where and how a run's files are written.
@@ -655,4 +667,19 @@ pub fn resume(args: &ResumeArgs) -> Result<(), CliError> {
         quiet: args.quiet,
     };
     execute(&sess, run)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::short;
+
+    #[test]
+    fn computed_lengths_are_printed_short() {
+        assert_eq!(0.1 + 0.2, 0.30000000000000004);
+        assert_eq!(short(0.1 + 0.2), "0.3");
+        assert_eq!(short(-1e-15), "0");
+        assert_eq!(short(2.0), "2");
+        assert_eq!(short(0.125), "0.125");
+        assert_eq!(short(-3.5e-4), "-0.00035");
+    }
 }

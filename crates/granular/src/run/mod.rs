@@ -327,7 +327,10 @@ impl Run {
             p.rows.push(row(s, state, s.stages.len() - 1, &p.removed));
         }
         if p.frames.last().is_none_or(|f| f.step != state.step) {
-            p.frames.push(frame_of(state, p.frames.len(), p.stage));
+            // Of the last stage, as the final row is (`p.stage` is one past it once finished:
+            // the last HDF5 frame's stage differed from the series', issue 17).
+            let last = p.stage.min(s.stages.len() - 1);
+            p.frames.push(frame_of(state, p.frames.len(), last));
             return Ok(true);
         }
         Ok(false)

@@ -90,6 +90,22 @@ fn stages_follow_one_another_and_end_where_they_say() {
     assert!(p.rows.iter().all(|r| r.len() == p.columns.len()));
 }
 
+/// The final frame of a run that ends off the frame period is taken by `complete`, of the last
+/// stage as the final row is (it was one past it: the last HDF5 frame's stage differed from
+/// the series' numbering of the same stage).
+#[test]
+fn the_final_frame_is_of_the_last_stage() {
+    // The fill ends on a multiple of 500 steps; 3,100 more never end on a frame (2,000).
+    let mut run = new_run(&tiny_push().replace("steps = 3000", "steps = 3100"));
+    run.advance(&mut Quiet, None).unwrap();
+    assert!(run.complete().unwrap(), "a final frame is taken");
+    let p = run.progress();
+    let (frame, row) = (p.frames.last().unwrap(), p.rows.last().unwrap());
+    assert_eq!(frame.step, run.state().step);
+    assert_eq!(frame.stage, 1);
+    assert_eq!(frame.stage as f64, row[2]);
+}
+
 /// A stage's strike-off removes every body whose centre is above the level before the stage's
 /// first step, and the stage log counts them.
 #[test]
