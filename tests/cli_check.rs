@@ -563,9 +563,18 @@ fn set_overrides_keys_checked_like_the_files_own() {
     for (set, expect) in [
         ("simulation.seed=-3", "tiny_push.toml:"),
         ("simulation.sed=3", "unknown field `sed`"),
-        ("simulation.backend=gpux", "simulation.backend: \"gpux\" is not known"),
-        ("stages[9].steps=1", "stages[9] is out of range: the scenario has 2 [[stages]] entries"),
-        ("materials[wood].kn=1", "no [[materials]] entry is named \"wood\""),
+        (
+            "simulation.backend=gpux",
+            "simulation.backend: \"gpux\" is not known",
+        ),
+        (
+            "stages[9].steps=1",
+            "stages[9] is out of range: the scenario has 2 [[stages]] entries",
+        ),
+        (
+            "materials[wood].kn=1",
+            "no [[materials]] entry is named \"wood\"",
+        ),
         ("seed", "--set seed is invalid: expected KEY=VALUE"),
     ] {
         let o = run(&["check", "tests/good/tiny_push.toml", "--set", set]);
@@ -620,7 +629,14 @@ fn soil_flags_say_what_they_do() {
             "--alpha 45 is not used: optimum-rake finds the rake angle itself",
         ),
         (
-            vec!["soil", "chart", "--depth", "0.1", "--out", out.to_str().unwrap()],
+            vec![
+                "soil",
+                "chart",
+                "--depth",
+                "0.1",
+                "--out",
+                out.to_str().unwrap(),
+            ],
             "--depth 0.1 is not used: the chart sweeps h / H",
         ),
     ] {
@@ -633,9 +649,13 @@ fn soil_flags_say_what_they_do() {
         args.extend_from_slice(extra);
         let o = run(&args);
         assert_eq!(o.status.code(), Some(0), "{}", text(&o));
-        let v: serde_json::Value = serde_json::from_str(&String::from_utf8_lossy(&o.stdout)).unwrap();
+        let v: serde_json::Value =
+            serde_json::from_str(&String::from_utf8_lossy(&o.stdout)).unwrap();
         v["Fx"].as_f64().unwrap()
     };
     assert_eq!(fx(&[]), fx(&["--delta", "14.3"]));
-    assert!(fx(&[]) > fx(&["--delta", "0"]), "a rough blade pushes harder");
+    assert!(
+        fx(&[]) > fx(&["--delta", "0"]),
+        "a rough blade pushes harder"
+    );
 }

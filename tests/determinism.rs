@@ -226,13 +226,25 @@ fn a_checkpoint_with_a_valid_checksum_but_broken_indices_is_refused() {
     assert!(!state.contacts.pairs.slots.is_empty() && !state.contacts.walls.slots.is_empty());
     type Break = fn(&mut State);
     let cases: [(&str, Break); 12] = [
-        ("pebbles.material[3]", |s| s.particles.pebbles.material[3] = 99),
-        ("pebbles.body[5]", |s| s.particles.pebbles.body[5] = 1_000_000),
+        ("pebbles.material[3]", |s| {
+            s.particles.pebbles.material[3] = 99
+        }),
+        ("pebbles.body[5]", |s| {
+            s.particles.pebbles.body[5] = 1_000_000
+        }),
         ("pebbles.body[5]", |s| s.particles.pebbles.body[5] = 6),
-        ("contacts.pairs.other[0]", |s| s.contacts.pairs.slots[0].other = u32::MAX),
-        ("contacts.pairs slot 0", |s| s.contacts.pairs.slots[0].owner += 1),
-        ("contacts.walls.element", |s| s.contacts.walls.slots[0].element = 4_000),
-        ("bodies.pebble.start", |s| s.particles.bodies.pebble_start[2] = 1_000_000),
+        ("contacts.pairs.other[0]", |s| {
+            s.contacts.pairs.slots[0].other = u32::MAX
+        }),
+        ("contacts.pairs slot 0", |s| {
+            s.contacts.pairs.slots[0].owner += 1
+        }),
+        ("contacts.walls.element", |s| {
+            s.contacts.walls.slots[0].element = 4_000
+        }),
+        ("bodies.pebble.start", |s| {
+            s.particles.bodies.pebble_start[2] = 1_000_000
+        }),
         ("bodies.mass[0]", |s| s.particles.bodies.mass[0] = -1.0),
         ("bodies.pos[0]", |s| s.particles.bodies.pos[0].x = f64::NAN),
         ("walls.elements.part[0]", |s| s.walls.elements[0].part = 7),
@@ -247,9 +259,7 @@ fn a_checkpoint_with_a_valid_checksum_but_broken_indices_is_refused() {
         let mut bad = state.clone();
         break_it(&mut bad);
         let bytes = checkpoint::to_bytes(&bad).unwrap();
-        let err = checkpoint::from_bytes(&bytes)
-            .expect_err(what)
-            .to_string();
+        let err = checkpoint::from_bytes(&bytes).expect_err(what).to_string();
         assert!(
             err.contains("corrupt checkpoint") && err.contains(what),
             "{what}: {err}"
@@ -286,8 +296,14 @@ fn a_resummed_damaged_checkpoint_never_panics() {
             stepped += 1;
         }
     }
-    eprintln!("{} bytes: {refused} refused, {stepped} stepped", payload.len());
-    assert!(refused > 0 && stepped > 0, "{refused} refused, {stepped} stepped");
+    eprintln!(
+        "{} bytes: {refused} refused, {stepped} stepped",
+        payload.len()
+    );
+    assert!(
+        refused > 0 && stepped > 0,
+        "{refused} refused, {stepped} stepped"
+    );
 }
 
 /// The contact history survives neighbour-list rebuilds: the rebuild schedule is invisible in the

@@ -7,9 +7,9 @@
 //! The particle samples they read are kept while the run goes ([`granular::samples`]).
 
 use crate::output::{self, Frame};
-pub use granular::samples::{capture, displacement_of, resolve, AnalysisSnapshot, Resolved};
 use crate::plot::{line_plot, palette, scene_plot, Layer, Series};
 use crate::scenario::{self, Scenario, ToolKind};
+pub use granular::samples::{capture, displacement_of, resolve, AnalysisSnapshot, Resolved};
 use granular_core::math::Vec2;
 use granular_core::state::State;
 use rig::analysis as ra;

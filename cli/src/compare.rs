@@ -149,7 +149,9 @@ pub fn dem_mean(
 /// D13: `--phi NaN` printed "not valid here" for every method and replaced the run's files).
 fn soil_flags(phi: f64, delta: f64, density: f64) -> Result<(), CliError> {
     if !(phi > 0.0 && phi < 90.0) {
-        return Err(input(format!("phi = {phi} is invalid: expected 0 < phi < 90 [deg]")));
+        return Err(input(format!(
+            "phi = {phi} is invalid: expected 0 < phi < 90 [deg]"
+        )));
     }
     if !(delta >= 0.0 && delta <= phi) {
         return Err(input(format!(

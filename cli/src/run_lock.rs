@@ -132,7 +132,11 @@ mod tests {
         drop(taken);
         // A running process that is not the holder: the id reused after the holder died (issue
         // 18, hostile pass D8: pid 1 in a lock blocked the directory forever).
-        std::fs::write(dir.join(LOCK_FILE), format!("1 {}\n", start_time(1).unwrap() + 1)).unwrap();
+        std::fs::write(
+            dir.join(LOCK_FILE),
+            format!("1 {}\n", start_time(1).unwrap() + 1),
+        )
+        .unwrap();
         let taken = RunLock::acquire(&dir, true).unwrap();
         drop(taken);
         let _ = std::fs::remove_dir_all(&dir);

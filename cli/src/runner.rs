@@ -9,11 +9,11 @@ use crate::run_lock::{RunLock, LOCK_FILE};
 use crate::scenario;
 use crate::stepper::Stepper;
 use crate::CliError;
-use granular::run::{Advance, Observer, Run, View};
 pub use granular::run::{
-    check_backend, initial_state, load_scenario, load_scenario_with, read_checkpoint, scenario_backend, Progress,
-    RemovalLog, StageLog,
+    check_backend, initial_state, load_scenario, load_scenario_with, read_checkpoint,
+    scenario_backend, Progress, RemovalLog, StageLog,
 };
+use granular::run::{Advance, Observer, Run, View};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
@@ -293,9 +293,15 @@ impl Observer for Writer<'_> {
     fn stage_started(&mut self, v: &View) {
         let log = v.progress.stages.last().expect("started");
         if let (Some(n), false) = (log.struck_off, self.sess.quiet) {
-            let level = v.scenario.stages[v.progress.stage].strike_off.unwrap_or(0.0);
-            self.pb
-                .suspend(|| eprintln!("stage {}: struck off {n} bodies above y = {level} m", log.name));
+            let level = v.scenario.stages[v.progress.stage]
+                .strike_off
+                .unwrap_or(0.0);
+            self.pb.suspend(|| {
+                eprintln!(
+                    "stage {}: struck off {n} bodies above y = {level} m",
+                    log.name
+                )
+            });
         }
     }
 
@@ -335,10 +341,8 @@ impl Observer for Writer<'_> {
             self.rate_step = state.step;
         }
         self.pb.set_position(state.step - start);
-        self.pb.set_message(format!(
-            "t = {:.4} s, {:.0} steps/s",
-            state.time, self.rate
-        ));
+        self.pb
+            .set_message(format!("t = {:.4} s, {:.0} steps/s", state.time, self.rate));
     }
 
     fn frame(&mut self, v: &View) -> Result<(), CliError> {
@@ -355,7 +359,11 @@ impl Observer for Writer<'_> {
 }
 
 /// The checkpoint, and series.csv beside it.
-fn write_checkpoint(dir: &Path, state: &granular_core::state::State, p: &Progress) -> Result<(), CliError> {
+fn write_checkpoint(
+    dir: &Path,
+    state: &granular_core::state::State,
+    p: &Progress,
+) -> Result<(), CliError> {
     granular::run::write_checkpoint(dir, state, p)?;
     output::write_csv(&dir.join("series.csv"), &p.columns, &p.rows).map_err(CliError::Run)
 }
@@ -445,8 +453,13 @@ fn finish(sess: &Session, run: &mut Run) -> Result<(), CliError> {
     }
     let mut plots = Vec::new();
     if s.output.plots {
-        plots = output::write_plots(&sess.dir.join("plots"), &p.columns, &p.rows, &granular::series::tools(s))
-            .map_err(CliError::Run)?;
+        plots = output::write_plots(
+            &sess.dir.join("plots"),
+            &p.columns,
+            &p.rows,
+            &granular::series::tools(s),
+        )
+        .map_err(CliError::Run)?;
     }
     let analysis = crate::analyse::write_all(
         &sess.dir,
@@ -570,8 +583,7 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
     // Held until the run returns: a second run into this directory is refused meanwhile.
     let _lock = RunLock::acquire(&dir, args.quiet)?;
     remove_run_files(&dir);
-    output::write_file(&dir.join("scenario.toml"), run.text().as_bytes())
-        .map_err(CliError::Run)?;
+    output::write_file(&dir.join("scenario.toml"), run.text().as_bytes()).map_err(CliError::Run)?;
     let sess = Session {
         dir,
         quiet: args.quiet,
@@ -649,12 +661,14 @@ pub fn resume(args: &ResumeArgs) -> Result<(), CliError> {
     let threads = args.threads.unwrap_or(s.simulation.threads);
     let (backend, precision) = (s.simulation.backend.clone(), s.simulation.precision.clone());
     let stages = s.stages.len();
-    let run = Run::resume(s, text, p, state, &backend, threads, &precision).map_err(|e| match e {
-        CliError::Input(m) => {
-            CliError::Input(format!("{}: {m}", args.dir.join("checkpoint.bin").display()))
-        }
-        other => other,
-    })?;
+    let run =
+        Run::resume(s, text, p, state, &backend, threads, &precision).map_err(|e| match e {
+            CliError::Input(m) => CliError::Input(format!(
+                "{}: {m}",
+                args.dir.join("checkpoint.bin").display()
+            )),
+            other => other,
+        })?;
     if !args.quiet {
         eprintln!(
             "resuming {} at step {step} (stage {} of {stages})",

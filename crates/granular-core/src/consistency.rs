@@ -15,7 +15,9 @@ fn same_len(what: &str, len: usize, expected: usize) -> Result<(), Violation> {
     if len == expected {
         Ok(())
     } else {
-        Err(format!("{what} has {len} entries where {expected} were expected"))
+        Err(format!(
+            "{what} has {len} entries where {expected} were expected"
+        ))
     }
 }
 
@@ -23,7 +25,9 @@ fn index_below(what: &str, k: usize, value: u32, bound: usize) -> Result<(), Vio
     if (value as usize) < bound {
         Ok(())
     } else {
-        Err(format!("{what}[{k}] = {value} is out of range (there are {bound})"))
+        Err(format!(
+            "{what}[{k}] = {value} is out of range (there are {bound})"
+        ))
     }
 }
 
@@ -39,7 +43,11 @@ fn finite_vec(what: &str, values: &[Vec2]) -> Result<(), Violation> {
 }
 
 fn positive(what: &str, values: &[Real]) -> Result<(), Violation> {
-    match values.iter().enumerate().find(|(_, v)| !(v.is_finite() && **v > 0.0)) {
+    match values
+        .iter()
+        .enumerate()
+        .find(|(_, v)| !(v.is_finite() && **v > 0.0))
+    {
         None => Ok(()),
         Some((k, v)) => Err(format!("{what}[{k}] = {v} is not a positive number")),
     }
@@ -174,7 +182,9 @@ impl State {
         for (k, body) in w.bodies.iter().enumerate() {
             finite(
                 &format!("walls.bodies[{k}].pose"),
-                [body.pos.x, body.pos.y, body.angle, body.vel.x, body.vel.y, body.omega],
+                [
+                    body.pos.x, body.pos.y, body.angle, body.vel.x, body.vel.y, body.omega,
+                ],
             )?;
         }
         if !self.energy.boundary.is_empty() {
@@ -217,7 +227,12 @@ impl State {
             }
         }
         if !pairs.lower_start.is_empty() || !pairs.lower_slot.is_empty() {
-            rows("contacts.pairs.lower", &pairs.lower_start, m, pairs.lower_slot.len())?;
+            rows(
+                "contacts.pairs.lower",
+                &pairs.lower_start,
+                m,
+                pairs.lower_slot.len(),
+            )?;
             same_len(
                 "contacts.pairs.lower_slot",
                 pairs.lower_slot.len(),

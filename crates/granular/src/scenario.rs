@@ -1327,8 +1327,48 @@ fn need<T: Copy>(path: KeyPath, v: Option<T>, why: &str) -> Result<T, Invalid> {
     }
 }
 
-/// Checks values and cross-references.
+/// Checks values and cross-references, section by section in the order of the file's
+/// documentation (the first problem found is the one reported).
 pub fn validate(s: &Scenario) -> Result<(), Invalid> {
+    input(s)?;
+    simulation(s)?;
+    materials(s)?;
+    pairs(s)?;
+    clumps(s)?;
+    particles(s)?;
+    walls(s)?;
+    measurements(s)?;
+    stages(s)?;
+    output(s)?;
+    optional_sections(s)
+}
+
+/// A lookup of the scenario's materials by name, whose miss names the defined ones.
+fn material_of<'a>(
+    s: &'a Scenario,
+) -> impl Fn(KeyPath, &str) -> Result<&'a MaterialSpec, Invalid> + 'a {
+    move |path: KeyPath, name: &str| {
+        s.materials.iter().find(|m| m.name == name).map_or_else(
+            || {
+                bad(
+                    path,
+                    format!(
+                        "material \"{name}\" is not defined: expected one of {}",
+                        s.materials
+                            .iter()
+                            .map(|m| m.name.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                )
+            },
+            Ok,
+        )
+    }
+}
+
+/// The `[input]` table: the format version.
+fn input(s: &Scenario) -> Result<(), Invalid> {
     if s.input.version != FORMAT_VERSION {
         return bad(
             root("input").k("version"),
@@ -1338,6 +1378,11 @@ pub fn validate(s: &Scenario) -> Result<(), Invalid> {
             ),
         );
     }
+    Ok(())
+}
+
+/// `[simulation]`: the time step, gravity or tilt, threads, backend, damping.
+fn simulation(s: &Scenario) -> Result<(), Invalid> {
     let sim = &s.simulation;
     let p = root("simulation");
     match (sim.time_step, sim.safety_factor) {
@@ -1432,7 +1477,11 @@ pub fn validate(s: &Scenario) -> Result<(), Invalid> {
             "0 is invalid: expected at least 1 step",
         );
     }
+    Ok(())
+}
 
+/// `[[materials]]`: names, laws (one for all particle materials), stiffness and density.
+fn materials(s: &Scenario) -> Result<(), Invalid> {
     // Materials.
     let p = root("materials");
     if s.materials.is_empty() {
@@ -1526,24 +1575,6 @@ pub fn validate(s: &Scenario) -> Result<(), Invalid> {
             "rolling_friction",
         )?;
     }
-    let material = |path: KeyPath, name: &str| -> Result<&MaterialSpec, Invalid> {
-        s.materials.iter().find(|m| m.name == name).map_or_else(
-            || {
-                bad(
-                    path,
-                    format!(
-                        "material \"{name}\" is not defined: expected one of {}",
-                        s.materials
-                            .iter()
-                            .map(|m| m.name.as_str())
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    ),
-                )
-            },
-            Ok,
-        )
-    };
     let particle_laws: Vec<&str> = s
         .materials
         .iter()
@@ -1556,7 +1587,12 @@ pub fn validate(s: &Scenario) -> Result<(), Invalid> {
             "all particle materials must use the same contact law",
         );
     }
+    Ok(())
+}
 
+/// `[[pairs]]`: per-pair overrides, one entry per pair.
+fn pairs(s: &Scenario) -> Result<(), Invalid> {
+    let material = material_of(s);
     let mut pairs_seen = std::collections::HashSet::new();
     for (i, pr) in s.pairs.iter().enumerate() {
         let p = root("pairs").i(i);
@@ -1586,7 +1622,11 @@ pub fn validate(s: &Scenario) -> Result<(), Invalid> {
             }
         }
     }
+    Ok(())
+}
 
+/// `[[clumps]]`: clump templates.
+fn clumps(s: &Scenario) -> Result<(), Invalid> {
     unique(
         root("clumps"),
         s.clumps.iter().map(|c| c.name.as_str()),
@@ -1603,7 +1643,12 @@ pub fn validate(s: &Scenario) -> Result<(), Invalid> {
             positive(p.i(k).i(2), d[2], "a disk radius [m]")?;
         }
     }
+    Ok(())
+}
 
+/// `[[particles]]`: generation requests, their counts against the region and the memory.
+fn particles(s: &Scenario) -> Result<(), Invalid> {
+    let material = material_of(s);
     // Pebbles of all [[particles]] entries so far (a lower bound), against the machine's memory.
     let mut pebbles = 0.0;
     for (i, g) in s.particles.iter().enumerate() {
@@ -1714,7 +1759,12 @@ pub fn validate(s: &Scenario) -> Result<(), Invalid> {
             }
         }
     }
+    Ok(())
+}
 
+/// `[[walls]]`, `[[blades]]` and `[[buckets]]`: bodies, elements, motions, the tools.
+fn walls(s: &Scenario) -> Result<(), Invalid> {
+    let material = material_of(s);
     unique(
         root("walls"),
         s.walls.iter().map(|w| w.name.as_str()),
@@ -1820,7 +1870,11 @@ pub fn validate(s: &Scenario) -> Result<(), Invalid> {
     }
 
     tools(s, &material)?;
+    Ok(())
+}
 
+/// `[[measurements]]`: regions and what they record.
+fn measurements(s: &Scenario) -> Result<(), Invalid> {
     unique(
         root("measurements"),
         s.measurements.iter().map(|m| m.name.as_str()),
@@ -1863,7 +1917,11 @@ pub fn validate(s: &Scenario) -> Result<(), Invalid> {
             }
         }
     }
+    Ok(())
+}
 
+/// `[[stages]]`: kinds, ends, strike-offs, motions.
+fn stages(s: &Scenario) -> Result<(), Invalid> {
     if s.stages.is_empty() {
         return bad(root("stages"), "expected at least one [[stages]] entry");
     }
@@ -1999,7 +2057,11 @@ pub fn validate(s: &Scenario) -> Result<(), Invalid> {
             }
         }
     }
+    Ok(())
+}
 
+/// `[output]`: record, frame and checkpoint periods, plotted tools.
+fn output(s: &Scenario) -> Result<(), Invalid> {
     let o = &s.output;
     let p = root("output");
     for (k, v) in [
@@ -2023,6 +2085,11 @@ pub fn validate(s: &Scenario) -> Result<(), Invalid> {
             }
         }
     }
+    Ok(())
+}
+
+/// `[analysis]`, `[side_friction]`, `[constant_depth]` and `[compare]`, where given.
+fn optional_sections(s: &Scenario) -> Result<(), Invalid> {
     if let Some(a) = &s.analysis {
         analysis(s, a)?;
     }
@@ -2209,7 +2276,11 @@ fn analysis(s: &Scenario, a: &AnalysisSpec) -> Result<(), Invalid> {
         t.filter_time_constant,
         "filter_time_constant [s]",
     )?;
-    non_negative(p.k("bearing_friction"), t.bearing_friction, "bearing_friction [N]")?;
+    non_negative(
+        p.k("bearing_friction"),
+        t.bearing_friction,
+        "bearing_friction [N]",
+    )?;
     one_of(p.k("method"), &t.method, &["first", "second"])
 }
 
@@ -2762,9 +2833,9 @@ pub fn with_overrides(text: &str, overrides: &[String]) -> Result<String, String
     if overrides.is_empty() {
         return Ok(text.to_string());
     }
-    let mut doc: toml_edit::DocumentMut = text
-        .parse()
-        .map_err(|e: toml_edit::TomlError| format!("the scenario is not valid TOML: {}", e.message()))?;
+    let mut doc: toml_edit::DocumentMut = text.parse().map_err(|e: toml_edit::TomlError| {
+        format!("the scenario is not valid TOML: {}", e.message())
+    })?;
     for o in overrides {
         let (key, value) = o
             .split_once('=')
@@ -2784,7 +2855,9 @@ fn key_segment(segment: &str) -> Result<(&str, Option<&str>), String> {
         None => Ok((segment, None)),
         Some((name, rest)) => match rest.strip_suffix(']') {
             Some(entry) if !name.is_empty() && !entry.is_empty() => Ok((name, Some(entry))),
-            _ => Err(format!("\"{segment}\" is invalid: expected NAME or NAME[INDEX]")),
+            _ => Err(format!(
+                "\"{segment}\" is invalid: expected NAME or NAME[INDEX]"
+            )),
         },
     }
 }
@@ -2831,7 +2904,9 @@ fn set_key(
                     .ok_or_else(|| format!("no [[{name}]] entry is named \"{entry}\""))?,
             };
             let t = entries.get_mut(index).ok_or_else(|| {
-                format!("{name}[{index}] is out of range: the scenario has {count} [[{name}]] entries")
+                format!(
+                    "{name}[{index}] is out of range: the scenario has {count} [[{name}]] entries"
+                )
             })?;
             set_key(t, tail, value)
         }

@@ -55,7 +55,11 @@ pub fn dashpot_factor(materials: &MaterialTable) -> Real {
             if rigid[0] && rigid[1] {
                 continue;
             }
-            let margin: Real = if rigid[0] || rigid[1] { 2.0 } else { Real::sqrt(2.0) };
+            let margin: Real = if rigid[0] || rigid[1] {
+                2.0
+            } else {
+                Real::sqrt(2.0)
+            };
             let p = materials.pair(a, b);
             for beta in [p.normal_damping, p.shear_damping] {
                 factor = factor.min(margin * ((1.0 + beta * beta).sqrt() - beta));

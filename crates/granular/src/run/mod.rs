@@ -39,9 +39,8 @@ pub fn load_scenario(file: &Path) -> Result<(Scenario, String), Error> {
 /// Reads a scenario file, applies `KEY=VALUE` overrides ([`scenario::with_overrides`]) and
 /// validates the result; the text returned is what a run records as its scenario.
 pub fn load_scenario_with(file: &Path, overrides: &[String]) -> Result<(Scenario, String), Error> {
-    let bytes = std::fs::read(file).map_err(|e| {
-        Error::Input(format!("{}: cannot read the scenario: {e}", file.display()))
-    })?;
+    let bytes = std::fs::read(file)
+        .map_err(|e| Error::Input(format!("{}: cannot read the scenario: {e}", file.display())))?;
     let text = String::from_utf8(bytes).map_err(|e| {
         // Located at the first byte that is not UTF-8.
         let valid = &e.as_bytes()[..e.utf8_error().valid_up_to()];
@@ -511,7 +510,7 @@ fn drive(
         let st = &s.stages[p.stage];
         if st.kind == "settle" {
             let done = step - p.stages.last().unwrap().start_step;
-            if done % st.check_every == 0 || done >= st.max_steps.unwrap_or(0) {
+            if done.is_multiple_of(st.check_every) || done >= st.max_steps.unwrap_or(0) {
                 p.last_ratio = Some(unbalanced_force_ratios(state).mean);
             }
         }
@@ -527,7 +526,7 @@ fn drive(
         }
         obs.stepped(view!());
         let stop = obs.stop();
-        if step % o.checkpoint_every == 0 || stop {
+        if step.is_multiple_of(o.checkpoint_every) || stop {
             p.wall_clock_s = clock0 + started.elapsed().as_secs_f64();
             obs.checkpoint(view!())?;
         }

@@ -39,7 +39,7 @@ pub fn stage_state(s: &Scenario, p: &Progress, state: &State) -> StageState {
     match st.kind.as_str() {
         "settle" => {
             let max = st.max_steps.unwrap_or(0);
-            if done > 0 && done % st.check_every == 0 || done >= max {
+            if done > 0 && done.is_multiple_of(st.check_every) || done >= max {
                 let r = p.last_ratio.unwrap_or(f64::INFINITY);
                 let converged = r < st.ratio.unwrap_or(0.0) && done >= st.min_steps.unwrap_or(0);
                 if converged || done >= max {

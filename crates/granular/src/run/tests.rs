@@ -30,7 +30,14 @@ struct Log {
 
 impl Observer for Log {
     fn stage_started(&mut self, v: &View) {
-        let top = v.state.particles.bodies.pos.iter().map(|p| p.y).fold(f64::MIN, f64::max);
+        let top = v
+            .state
+            .particles
+            .bodies
+            .pos
+            .iter()
+            .map(|p| p.y)
+            .fold(f64::MIN, f64::max);
         let log = v.progress.stages.last().unwrap();
         self.started.push((
             log.name.clone(),
@@ -40,7 +47,8 @@ impl Observer for Log {
         ));
     }
     fn stage_finished(&mut self, v: &View) {
-        self.finished.push(v.progress.stages.last().unwrap().name.clone());
+        self.finished
+            .push(v.progress.stages.last().unwrap().name.clone());
     }
     fn stepped(&mut self, _v: &View) {
         self.chunks += 1;
@@ -73,7 +81,7 @@ fn stages_follow_one_another_and_end_where_they_say() {
     assert_eq!(fill.start_step, 0);
     let settled = fill.converged == Some(true);
     let fill_steps = fill.end_step - fill.start_step;
-    assert!(fill_steps >= 5_000 && fill_steps <= 20_000, "{fill_steps}");
+    assert!((5_000..=20_000).contains(&fill_steps), "{fill_steps}");
     assert!(settled == (fill.ratio.unwrap() < 0.02), "{fill:?}");
     assert!(settled || fill_steps == 20_000);
     assert_eq!(push.start_step, fill.end_step);
@@ -137,7 +145,10 @@ fn a_paused_checkpointed_and_resumed_run_is_the_straight_run() {
     straight.complete().unwrap();
 
     let mut first = new_run(&text);
-    assert_eq!(first.advance(&mut Quiet, Some(7_350)).unwrap(), Advance::Paused);
+    assert_eq!(
+        first.advance(&mut Quiet, Some(7_350)).unwrap(),
+        Advance::Paused
+    );
     assert_eq!(first.state().step, 7_350);
     let dir = std::env::temp_dir().join(format!("granular-run-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -152,8 +163,12 @@ fn a_paused_checkpointed_and_resumed_run_is_the_straight_run() {
     assert_eq!(second.advance(&mut Quiet, None).unwrap(), Advance::Finished);
     second.complete().unwrap();
     assert_eq!(second.state().state_hash(), straight.state().state_hash());
-    let bits = |rows: &[Vec<f64>]| -> Vec<u64> { rows.iter().flatten().map(|v| v.to_bits()).collect() };
-    assert_eq!(bits(&second.progress().rows), bits(&straight.progress().rows));
+    let bits =
+        |rows: &[Vec<f64>]| -> Vec<u64> { rows.iter().flatten().map(|v| v.to_bits()).collect() };
+    assert_eq!(
+        bits(&second.progress().rows),
+        bits(&straight.progress().rows)
+    );
     assert_eq!(second.progress().stages, straight.progress().stages);
 }
 
