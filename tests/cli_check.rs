@@ -658,4 +658,34 @@ fn soil_flags_say_what_they_do() {
         fx(&[]) > fx(&["--delta", "0"]),
         "a rough blade pushes harder"
     );
+    // The log-spiral's degenerate minimum (a plane, sweep 0.013 deg, radius 283 m at alpha 45
+    // for corn on steel) is flagged; a vertical blade's spiral (24 deg) is not; the method's
+    // optimum rake at the edge of its range (45 - phi/2) is flagged, Coulomb's is not.
+    let json_of = |args: &[&str]| -> (serde_json::Value, String) {
+        let o = run(args);
+        assert_eq!(o.status.code(), Some(0), "{args:?}: {}", text(&o));
+        let v = serde_json::from_str(&String::from_utf8_lossy(&o.stdout)).unwrap();
+        (v, String::from_utf8_lossy(&o.stderr).into_owned())
+    };
+    let (v, note) = json_of(&["soil", "logspiral", "--alpha", "45", "--json"]);
+    assert_eq!(v["plane_limit"], true, "{v}");
+    assert!(
+        note.contains("degenerated to a plane at alpha = 45 deg"),
+        "{note}"
+    );
+    let (v, note) = json_of(&["soil", "logspiral", "--alpha", "90", "--json"]);
+    assert_eq!(v["plane_limit"], false, "{v}");
+    assert!(note.is_empty(), "{note}");
+    let (v, note) = json_of(&["soil", "optimum-rake", "--method", "logspiral", "--json"]);
+    assert_eq!(v["at_range_edge"], true, "{v}");
+    assert!(
+        (v["alpha_deg"].as_f64().unwrap() - (45.0 - 26.4 / 2.0)).abs() < 1e-3,
+        "{v}"
+    );
+    assert!(
+        note.contains("edge of the logspiral method's range"),
+        "{note}"
+    );
+    let (v, _) = json_of(&["soil", "optimum-rake", "--json"]);
+    assert_eq!(v["at_range_edge"], false, "{v}");
 }

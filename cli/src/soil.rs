@@ -268,6 +268,18 @@ pub fn run(args: &SoilArgs) -> Result<(), SoilCliError> {
             m.insert("spiral_centre".into(), json!(s.centre));
             m.insert("r0".into(), json!(s.r0));
             m.insert("theta1_deg".into(), json!(s.theta1.to_degrees()));
+            m.insert("plane_limit".into(), json!(s.plane_limit));
+            // The degenerate minimum was printed as any other (issue 17).
+            if s.plane_limit {
+                eprintln!(
+                    "note: the log-spiral degenerated to a plane at alpha = {} deg (sweep {:.3} deg, \
+                     radius {:.0} m): the force is the method's plane-rupture limit, not a \
+                     spiral; the spiral applies to steeper blades",
+                    a.params().alpha_deg,
+                    s.theta1.to_degrees(),
+                    s.r0
+                );
+            }
             print_force(&s.force, a.json, m)
         }
         SoilCmd::Characteristics(a) => {
@@ -306,14 +318,28 @@ pub fn run(args: &SoilArgs) -> Result<(), SoilCliError> {
             }
             let m = method(name)?;
             let (alpha, fx) = optimum_rake_angle(m, &p.params())?;
+            // A minimum on the edge of the method's range (the log-spiral's alpha > 45 - phi/2)
+            // is no optimum: the draft still falls beyond it (issue 17).
+            let below = SoilParams {
+                alpha_deg: alpha - 0.05,
+                ..p.params()
+            };
+            let at_edge = m.force(&below).is_err();
             if p.json {
                 println!(
                     "{}",
-                    json!({"method": m.name(), "alpha_deg": alpha, "Fx": fx})
+                    json!({"method": m.name(), "alpha_deg": alpha, "Fx": fx, "at_range_edge": at_edge})
                 );
             } else {
                 println!(
                     "optimum rake angle ({}) = {alpha:.4} deg, Fx = {fx:.6} N",
+                    m.name()
+                );
+            }
+            if at_edge {
+                eprintln!(
+                    "note: {alpha:.4} deg is the edge of the {} method's range: the draft still \
+                     falls below it, where the method does not apply",
                     m.name()
                 );
             }

@@ -41,7 +41,16 @@ pub struct LogSpiralSolution {
     pub f_friction: f64,
     /// Cohesion / adhesion / surcharge part of the delta-inclined blade force [N].
     pub f_cohesion: f64,
+    /// Whether the minimising spiral degenerated to a plane (swept angle below
+    /// [`PLANE_LIMIT_SWEEP_DEG`], a radius of hundreds of metres): the force is then the
+    /// plane-rupture limit of the method, not a log-spiral. For corn on steel (phi 26.4, delta
+    /// 14.3 deg) this is every rake angle below about 67 deg; steeper blades sweep 4-25 deg.
+    pub plane_limit: bool,
 }
+
+/// The swept angle below which a minimising spiral counts as a plane [deg] (corn on steel: 0.01
+/// deg at alpha 45, 0.03 at 66, then 1.1 at 67, 4.3 at 70 and 24 at 90 deg).
+pub const PLANE_LIMIT_SWEEP_DEG: f64 = 1.0;
 
 fn cross(ax: f64, ay: f64, bx: f64, by: f64) -> f64 {
     ax * by - ay * bx
@@ -340,5 +349,6 @@ pub fn logspiral_with(
         theta1: g.th1,
         f_friction: g.f_g * bwidth,
         f_cohesion: g.f_c * bwidth,
+        plane_limit: g.th1.to_degrees() < PLANE_LIMIT_SWEEP_DEG,
     })
 }
