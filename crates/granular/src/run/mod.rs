@@ -208,13 +208,24 @@ impl Run {
         if o.frame_every > 0 {
             progress.frames.push(frame_of(&state, 0, 0));
         }
-        Ok(Run {
+        Ok(Run::pending(scenario, text, stepper, state, progress))
+    }
+
+    /// A run whose `state` is uploaded at its first advance.
+    fn pending(
+        scenario: Scenario,
+        text: String,
+        stepper: Stepper,
+        state: State,
+        progress: Progress,
+    ) -> Run {
+        Run {
             scenario,
             text,
             stepper,
             pending: Some(state),
             progress,
-        })
+        }
     }
 
     /// A run continued from a checkpoint's progress and state; refused when the progress
@@ -238,15 +249,8 @@ impl Run {
                 "the checkpoint is damaged ({e}): it cannot be resumed; rerun the scenario with --force"
             ))
         })?;
-        check_backend(backend)?;
         let stepper = Stepper::new(backend, threads, precision)?;
-        Ok(Run {
-            scenario,
-            text,
-            stepper,
-            pending: Some(state),
-            progress,
-        })
+        Ok(Run::pending(scenario, text, stepper, state, progress))
     }
 
     /// The scenario.
