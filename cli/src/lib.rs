@@ -5,6 +5,7 @@
 
 pub mod analyse;
 pub mod bench;
+pub mod calibrate;
 pub mod compare;
 pub mod inspect;
 pub mod output;

@@ -3,7 +3,7 @@
 //! expected; failures of a run exit with code 1.
 
 use clap::{Parser, Subcommand};
-use granular_cli::{analyse, bench, compare, inspect, runner, soil, CliError};
+use granular_cli::{analyse, bench, calibrate, compare, inspect, runner, soil, CliError};
 use std::process::ExitCode;
 
 /// The granular command-line tool.
@@ -40,6 +40,10 @@ enum Command {
     /// Put a finished blade run beside the soil-mechanics predictions (Coulomb,
     /// characteristics, log-spiral, Rankine where valid): table or JSON, CSV and PNG.
     Compare(compare::CompareArgs),
+    /// The calibration lab on a material file: bulk density (with the density iteration),
+    /// oedometer, shear box (grain and steel) and angle of repose; a report directory with
+    /// calibration.json, report.md, the tests' scenarios, series, samples and plots.
+    Calibrate(calibrate::CalibrateArgs),
 }
 
 /// How `println!` panics when standard output fails (std's message): a closed pipe
@@ -65,6 +69,7 @@ fn dispatch(command: Command) -> Result<(), CliError> {
         Command::Inspect(args) => inspect::run(&args),
         Command::Compare(args) => compare::run(&args),
         Command::Analyse(args) => analyse::run(&args),
+        Command::Calibrate(args) => calibrate::run(&args),
     }
 }
 

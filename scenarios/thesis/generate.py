@@ -10,31 +10,46 @@ Table 4.1 (see scenarios/corn_bed.toml for the corn set-up). Edit this script, n
 generated files.
 """
 import math
+import tomllib
 import os
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 
-# Table 4.1 (simulated values) and the Sec. 4.3 grain shapes.
-MATERIALS = {
-    "corn": dict(
-        density=855.0, k=420.0e3, mu=0.10, steel=14.3,
-        # two-disk clump 10 mm long (radii 3.5 and 2.25 mm), lengths 8-12 mm with the scale
-        clump="[[0.0, 0.0, 3.5e-3], [4.25e-3, 0.0, 2.25e-3]]",
-        scale='{ distribution = "uniform", min = 0.8, max = 1.2 }',
-        # experimental phi, delta and bulk density (Table 4.1) for `granular compare`
-        phi=26.4, bulk=778.0,
-        note="kn = ks = 420 kN/m per entity, 855 kg/m^3, mu 0.10, corn-steel tan(14.3 deg) = 0.255",
-    ),
-    "wheat": dict(
-        density=874.0, k=450.0e3, mu=0.12, steel=15.8,
-        # two equal disks, R = 1.1-2.0 mm from a normal distribution (template R = 1.55 mm;
-        # centre distance 2.6 mm assumed: 5.7 mm long at scale 1, 4.0-7.4 mm over the range)
-        clump="[[-1.3e-3, 0.0, 1.55e-3], [1.3e-3, 0.0, 1.55e-3]]",
-        scale='{ distribution = "normal", mean = 1.0, std_dev = 0.1, min = 0.7097, max = 1.2903 }',
-        phi=23.0, bulk=703.0,
-        note="kn = ks = 450 kN/m per entity, 874 kg/m^3, mu 0.12, wheat-steel tan(15.8 deg) = 0.283",
-    ),
-}
+# Table 4.1 (simulated values) and the Sec. 4.3 grain shapes: the lab material files
+# materials/corn.toml and materials/wheat.toml (what `granular calibrate` measures).
+MATERIAL_DIR = os.path.join(HERE, "..", "..", "materials")
+
+
+def toml_value(v):
+    """A material file's value as TOML text (lists and inline tables of numbers and strings)."""
+    if isinstance(v, dict):
+        return "{ " + ", ".join(f"{k} = {toml_value(x)}" for k, x in v.items()) + " }"
+    if isinstance(v, list):
+        return "[" + ", ".join(toml_value(x) for x in v) + "]"
+    if isinstance(v, str):
+        return f'"{v}"'
+    return repr(v)
+
+
+def load_material(name):
+    with open(os.path.join(MATERIAL_DIR, f"{name}.toml"), "rb") as f:
+        t = tomllib.load(f)
+    mat, grain = t["material"], t["grain"]
+    steel = round(math.degrees(math.atan(t["steel"]["friction"])), 1)
+    k = mat["kn"]
+    return dict(
+        density=mat["density"], k=k, mu=mat["friction"], steel=steel,
+        clump=toml_value(grain["clump"]),
+        scale=toml_value(grain["scale"]),
+        # experimental phi and the bulk density (Table 4.1) for `granular compare`
+        phi=t["reference"]["experimental"]["friction_angle"],
+        bulk=t["targets"]["bulk_density"],
+        note=(f"kn = ks = {k / 1e3:g} kN/m per entity, {mat['density']:g} kg/m^3, mu {mat['friction']:.2f}, "
+              f"{name}-steel tan({steel} deg) = {math.tan(math.radians(steel)):.3f}"),
+    )
+
+
+MATERIALS = {name: load_material(name) for name in ("corn", "wheat")}
 
 LENGTH = 2.2          # rig box inside length [m]
 BOX_HEIGHT = 1.2      # taller than the rig's 820 mm: the loose rained layer needs the room

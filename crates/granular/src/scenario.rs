@@ -745,6 +745,13 @@ pub struct MotionSpec {
     pub velocity: Option<[f64; 3]>,
     /// Piecewise-linear `[[t, vx, vy, omega], ...]`, t from the stage start.
     pub profile: Option<Vec<[f64; 4]>>,
+    /// A servo wall's new target stress [Pa] from the stage start (the oedometer's load and
+    /// unload steps); its other degrees of freedom keep their motion unless a velocity or a
+    /// profile is given too.
+    pub target_stress: Option<f64>,
+    /// A servo wall's new speed limit [m/s] from the stage start (a quick approach, then a
+    /// quasi-static load).
+    pub max_speed: Option<f64>,
 }
 
 /// `[output]`.
@@ -2011,6 +2018,15 @@ fn stages(s: &Scenario) -> Result<(), Invalid> {
                 );
             }
             if let Some(k) = tool_kind(s, &m.wall) {
+                if let Some(key) = servo_key(m) {
+                    return bad(
+                        p.k(key),
+                        format!(
+                            "\"{}\" is a tool: expected {key} only for a wall with a servo",
+                            m.wall
+                        ),
+                    );
+                }
                 match (&m.velocity, &m.profile) {
                     (Some(_), Some(_)) => {
                         return bad(p.k("profile"), "give velocity or profile, not both")
@@ -2037,6 +2053,26 @@ fn stages(s: &Scenario) -> Result<(), Invalid> {
                     ),
                 );
             };
+            if let Some(key) = servo_key(m) {
+                if w.servo.is_none() {
+                    return bad(
+                        p.k(key),
+                        format!(
+                            "wall \"{}\" has no servo: expected {key} only for a wall with `servo`",
+                            m.wall
+                        ),
+                    );
+                }
+                if let Some(t) = m.target_stress {
+                    positive(p.k("target_stress"), t, "a compressive stress [Pa]")?;
+                }
+                if let Some(v) = m.max_speed {
+                    positive(p.k("max_speed"), v, "a speed [m/s]")?;
+                }
+                if m.velocity.is_none() && m.profile.is_none() {
+                    continue;
+                }
+            }
             if w.free.len() == 3 {
                 return bad(
                     p.k("wall"),
@@ -2053,11 +2089,24 @@ fn stages(s: &Scenario) -> Result<(), Invalid> {
                 (Some(_), Some(_)) => {
                     return bad(p.k("profile"), "give velocity or profile, not both")
                 }
-                (None, None) => return bad(p, "missing: velocity = [vx, vy, omega] or profile"),
+                (None, None) => {
+                    return bad(p, "missing: velocity = [vx, vy, omega], profile, or a servo's target_stress or max_speed")
+                }
             }
         }
     }
     Ok(())
+}
+
+/// The first servo key a stage motion gives (`target_stress`, `max_speed`).
+fn servo_key(m: &MotionSpec) -> Option<&'static str> {
+    if m.target_stress.is_some() {
+        Some("target_stress")
+    } else if m.max_speed.is_some() {
+        Some("max_speed")
+    } else {
+        None
+    }
 }
 
 /// `[output]`: record, frame and checkpoint periods, plotted tools.

@@ -6,6 +6,7 @@ use crate::build;
 use crate::scenario::Scenario;
 use crate::Error;
 use granular_core::state::State;
+use granular_core::wall::motion::DofMode;
 
 /// Gives the walls the motions of `stage` (their profiles start now).
 pub fn apply_stage_motions(s: &Scenario, stage: usize, state: &mut State) -> Result<(), Error> {
@@ -13,9 +14,44 @@ pub fn apply_stage_motions(s: &Scenario, stage: usize, state: &mut State) -> Res
     for m in &s.stages[stage].motion {
         let id = state.walls.body_id(&m.wall)?;
         let b = &mut state.walls.bodies[id as usize];
-        b.motion.profile = build::profile(m.velocity, m.profile.as_ref(), t0);
+        if m.velocity.is_some() || m.profile.is_some() {
+            b.motion.profile = build::profile(m.velocity, m.profile.as_ref(), t0);
+        }
+        if let Some(target) = m.target_stress {
+            for dof in [&mut b.motion.x, &mut b.motion.y] {
+                if let DofMode::Servo(servo) = dof {
+                    servo.target_stress = target;
+                }
+            }
+        }
+        if let Some(speed) = m.max_speed {
+            for dof in [&mut b.motion.x, &mut b.motion.y] {
+                if let DofMode::Servo(servo) = dof {
+                    servo.max_speed = speed;
+                }
+            }
+        }
     }
     Ok(())
+}
+
+/// How close a servo must hold its target for a settle stage to end (PFC practice: a sample
+/// under a servo is in equilibrium once the wall's stress is on target too).
+pub const SERVO_TOLERANCE: f64 = 0.01;
+
+/// Whether every servo wall holds its target stress within [`SERVO_TOLERANCE`].
+pub fn servos_hold(state: &State) -> bool {
+    state.walls.bodies.iter().all(|b| {
+        [(&b.motion.x, b.force.x), (&b.motion.y, b.force.y)]
+            .into_iter()
+            .all(|(dof, force)| match dof {
+                DofMode::Servo(servo) => {
+                    let stress = force * servo.direction / (servo.length * servo.thickness);
+                    (stress / servo.target_stress - 1.0).abs() <= SERVO_TOLERANCE
+                }
+                _ => true,
+            })
+    })
 }
 
 /// Where the current stage stands.
@@ -41,7 +77,9 @@ pub fn stage_state(s: &Scenario, p: &Progress, state: &State) -> StageState {
             let max = st.max_steps.unwrap_or(0);
             if done > 0 && done.is_multiple_of(st.check_every) || done >= max {
                 let r = p.last_ratio.unwrap_or(f64::INFINITY);
-                let converged = r < st.ratio.unwrap_or(0.0) && done >= st.min_steps.unwrap_or(0);
+                let converged = r < st.ratio.unwrap_or(0.0)
+                    && done >= st.min_steps.unwrap_or(0)
+                    && servos_hold(state);
                 if converged || done >= max {
                     return StageState::Done {
                         ratio: p.last_ratio,
