@@ -31,6 +31,9 @@ pub struct CalibrateArgs {
     /// the boxes sized for a porosity of 0.2), to read, edit or run them one by one.
     #[arg(long)]
     pub scenarios_only: bool,
+    /// With a [fit] section: fit, write fit.json and fitted.toml, and stop before the suite.
+    #[arg(long)]
+    pub fit_only: bool,
 }
 
 /// The report's top-level files and folders (what `--force` replaces).
@@ -112,8 +115,17 @@ pub fn run(args: &CalibrateArgs) -> Result<(), CliError> {
     };
     let m = match &m.fit {
         Some(spec) => fit(&dir, &m, spec, args.threads)?,
+        None if args.fit_only => {
+            return Err(CliError::Input(format!(
+                "--fit-only: {file} has no [fit] section: expected one (free = [...])"
+            )))
+        }
         None => m,
     };
+    if args.fit_only {
+        eprintln!("wrote {}", dir.join("fitted.toml").display());
+        return Ok(());
+    }
     let cal = lab::calibrate(&m, args.threads, &on_finished)?;
     let errors = done.into_inner().expect("the report lock").1;
     if let Some(e) = errors.first() {

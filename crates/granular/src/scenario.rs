@@ -2089,9 +2089,13 @@ fn stages(s: &Scenario) -> Result<(), Invalid> {
                 (Some(_), Some(_)) => {
                     return bad(p.k("profile"), "give velocity or profile, not both")
                 }
-                (None, None) => {
-                    return bad(p, "missing: velocity = [vx, vy, omega], profile, or a servo's target_stress or max_speed")
+                (None, None) if w.servo.is_some() => {
+                    return bad(
+                        p,
+                        "missing: velocity = [vx, vy, omega], profile, target_stress or max_speed",
+                    )
                 }
+                (None, None) => return bad(p, "missing: velocity = [vx, vy, omega] or profile"),
             }
         }
     }
