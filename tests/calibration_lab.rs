@@ -324,6 +324,33 @@ fn calibrate_writes_a_report_the_same_for_any_worker_count() {
             .unwrap(),
     ]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    // --scenarios-only writes every test's scenario (each passes check) and runs none.
+    let sc = dir.join("scenarios_only");
+    let o = run(&[
+        "calibrate",
+        file.to_str().unwrap(),
+        "--out",
+        sc.to_str().unwrap(),
+        "--scenarios-only",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let written: Vec<_> = std::fs::read_dir(sc.join("scenarios")).unwrap().collect();
+    assert_eq!(
+        written.len(),
+        1 + 1 + 6 + 1,
+        "density, oedometer, 6 shear boxes, 1 heap"
+    );
+    assert!(!sc.join("calibration.json").exists());
+    // --fit-only without a [fit] section is bad input.
+    let o = run(&[
+        "calibrate",
+        file.to_str().unwrap(),
+        "--out",
+        dir.join("fit_only").to_str().unwrap(),
+        "--fit-only",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("has no [fit] section"), "{}", text(&o));
     // A second report into the same directory is refused without --force.
     let o = run(&[
         "calibrate",

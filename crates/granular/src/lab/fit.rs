@@ -233,7 +233,8 @@ pub fn search_within(
     let mut evals: Vec<Evaluation> = Vec::new();
     let mut v = p.get(m);
     // The bracket (value, residual) on each side of the target, once seen.
-    let (mut below, mut above): (Option<(f64, f64)>, Option<(f64, f64)>) = (None, None);
+    let mut below: Option<(f64, f64)> = None;
+    let mut above: Option<(f64, f64)> = None;
     loop {
         let got = measure(&p.set(m, v), q, porosity, memo, save)?;
         evals.push(Evaluation {
