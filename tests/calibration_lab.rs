@@ -222,6 +222,33 @@ fn shear_box_peak_of_a_frictional_packing() {
     assert!(run.state.particles.bodies.len() > 100);
 }
 
+/// A heap poured against the wall (the thesis's method) stands highest at the wall and its
+/// slope lies between the particles' friction angle and 60 deg (measured: 35-40 deg for 1,000
+/// corn grains, steeper than the draw-down heap's 31-32).
+#[test]
+fn poured_heap_stands_against_the_wall() {
+    let mut m = material_of(&small_corn());
+    m.repose.method = material::ReposeMethod::Poured;
+    m.repose.pour_width = 0.04;
+    let (h, _) = lab::repose::heap(&m, 1).unwrap();
+    println!(
+        "poured heap: {:.2} deg, fitted {:.3}-{:.3} m, toe {:.3} m",
+        h.angle_deg, h.fit_from, h.fit_to, h.toe
+    );
+    let len = m.grain_size().max_length;
+    let highest = h
+        .surface
+        .iter()
+        .cloned()
+        .fold([0.0, f64::MIN], |a, b| if b[1] > a[1] { b } else { a });
+    assert!(highest[0] < 2.0 * len, "highest column at {} m", highest[0]);
+    assert!(
+        (0.1f64.atan().to_degrees()..60.0).contains(&h.angle_deg),
+        "{}",
+        h.angle_deg
+    );
+}
+
 /// The fit recovers the parameters a run was made with from that run's measurements: kn from
 /// E' (linear: one proportional step, then the secant; within 20 %) and the grain-steel friction
 /// from the steel plate's envelope angle (within 0.02, in the sliding range), each searched to a tight tolerance from

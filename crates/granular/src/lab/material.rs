@@ -218,28 +218,46 @@ impl Default for ShearBoxSpec {
     }
 }
 
-/// `[repose]`: a column of grains held against a vertical wall by a gate, settled, and let out
-/// onto a floor as the gate is lifted (a draw-down heap); the angle is the least-squares slope
-/// of the free surface between 20 % and 80 % of the heap's run.
+/// `[repose]`: the angle of repose of a heap against a vertical wall, made one of two ways:
+/// `draw_down`, a column held by a gate, settled and let out as the gate lifts at `gate_speed`
+/// (the thesis's lifted-cylinder variant), or `poured`, a stream `pour_width` wide falling
+/// against the wall onto the growing heap (the thesis's method: grains added against a wall).
+/// The angle is the least-squares slope of the free surface between 20 % and 80 % of the run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ReposeSpec {
+    /// How the heap is made.
+    pub method: ReposeMethod,
     /// Number of grains (the thesis: 1,000).
     pub count: usize,
-    /// Width of the column behind the gate [m].
+    /// Width of the column behind the gate [m] (draw-down).
     pub width: f64,
-    /// The gate's lifting speed [m/s].
+    /// The gate's lifting speed [m/s] (draw-down).
     pub gate_speed: f64,
+    /// Width of the stream against the wall [m] (poured).
+    pub pour_width: f64,
     /// Seeds of the heaps (the scatter over seeds is reported).
     pub seeds: Vec<u64>,
+}
+
+/// How a heap is made.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ReposeMethod {
+    /// A column let out by lifting a gate.
+    DrawDown,
+    /// A stream poured against the wall.
+    Poured,
 }
 
 impl Default for ReposeSpec {
     fn default() -> Self {
         ReposeSpec {
+            method: ReposeMethod::DrawDown,
             count: 1000,
             width: 0.2,
             gate_speed: 0.1,
+            pour_width: 0.05,
             seeds: vec![1, 2, 3],
         }
     }
@@ -586,6 +604,7 @@ impl LabMaterial {
             format!("{} is invalid: expected 50 to 100000 grains", rs.count),
         )?;
         fits(rp.k("width"), rs.width, 6.0)?;
+        fits(rp.k("pour_width"), rs.pour_width, 3.0)?;
         positive(rp.k("gate_speed"), rs.gate_speed, "a speed [m/s]")?;
         need(
             !rs.seeds.is_empty(),
