@@ -419,16 +419,23 @@ fn plots(dir: &Path, cal: &Calibration) -> Result<(), String> {
         }],
     ))?;
     for r in std::iter::once(&cal.shear).chain(cal.shear_steel.as_ref()) {
-        let curves: Vec<Series> = r
-            .tests
-            .iter()
-            .enumerate()
-            .map(|(k, t)| Series {
-                label: format!("{:.0} Pa", t.normal_stress),
-                points: t.curve.iter().map(|c| (1e3 * c[0], c[1])).collect(),
-                color: palette(k),
-            })
-            .collect();
+        // One curve per normal stress: displacement [mm] against `y` of a curve row.
+        let per_test = |y: &dyn Fn(&[f64; 4], f64) -> f64| -> Vec<Series> {
+            r.tests
+                .iter()
+                .enumerate()
+                .map(|(k, t)| Series {
+                    label: format!("{:.0} Pa", t.normal_stress),
+                    points: t
+                        .curve
+                        .iter()
+                        .map(|c| (1e3 * c[0], y(c, t.normal_stress)))
+                        .collect(),
+                    color: palette(k),
+                })
+                .collect()
+        };
+        let curves = per_test(&|c, _| c[1]);
         e(line_plot(
             &p.join(format!("shear_{}.png", r.variant)),
             &format!("shear box ({}): shear stress", r.variant),
@@ -436,20 +443,7 @@ fn plots(dir: &Path, cal: &Calibration) -> Result<(), String> {
             "shear stress [Pa]",
             &curves,
         ))?;
-        let servo: Vec<Series> = r
-            .tests
-            .iter()
-            .enumerate()
-            .map(|(k, t)| Series {
-                label: format!("{:.0} Pa", t.normal_stress),
-                points: t
-                    .curve
-                    .iter()
-                    .map(|c| (1e3 * c[0], c[2] / t.normal_stress))
-                    .collect(),
-                color: palette(k),
-            })
-            .collect();
+        let servo = per_test(&|c, sigma| c[2] / sigma);
         e(line_plot(
             &p.join(format!("servo_{}.png", r.variant)),
             &format!("shear box ({}): normal stress over its target", r.variant),

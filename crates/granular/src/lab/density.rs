@@ -6,10 +6,10 @@
 
 use super::material::LabMaterial;
 use super::run::{bed_surface, run_lab, LabRun};
-use crate::stepper::Stepper;
 use crate::Error;
+use granular_core::backend::{cpu::CpuBackend, Backend};
 use granular_core::math::Vec2;
-use granular_core::measure::equilibrium::unbalanced_force_ratios;
+use granular_core::measure::equilibrium::cycle_to_equilibrium;
 use granular_core::measure::region::{coordination_number, porosity, Region};
 use serde::Serialize;
 
@@ -147,27 +147,21 @@ pub fn resettle(m: &LabMaterial, run: &mut LabRun, factor: f64) -> Result<bool, 
         b.mass[k] *= factor;
         b.inertia[k] *= factor;
     }
-    let mut stepper = Stepper::new("cpu", 1, "f64")?;
-    stepper
-        .upload(&run.state)
-        .map_err(|e| Error::Run(e.to_string()))?;
+    let run_err = |e: granular_core::error::GranularError| Error::Run(e.to_string());
+    let mut cpu = CpuBackend::new(1).map_err(run_err)?;
+    cpu.upload(&run.state).map_err(run_err)?;
     let started = std::time::Instant::now();
-    let mut settled = false;
-    for _ in 0..RESETTLE_CHECKS {
-        stepper.step(500).map_err(|e| Error::Run(e.to_string()))?;
-        let ratio = unbalanced_force_ratios(stepper.state().expect("uploaded")).mean;
-        if ratio < m.simulation.settle_ratio {
-            settled = true;
-            break;
-        }
-    }
-    run.state = stepper.state().expect("uploaded").clone();
+    let (_, ratios) =
+        cycle_to_equilibrium(&mut cpu, m.simulation.settle_ratio, 500, RESETTLE_STEPS)
+            .map_err(run_err)?;
+    let settled = ratios.mean < m.simulation.settle_ratio;
+    run.state = cpu.state().expect("uploaded").clone();
     run.wall_clock_s = started.elapsed().as_secs_f64();
     Ok(settled)
 }
 
-/// Checks of 500 steps a re-settle may take at most.
-const RESETTLE_CHECKS: usize = 4000;
+/// Steps a re-settle may take at most.
+const RESETTLE_STEPS: u64 = 2_000_000;
 
 /// The density test, with the thesis's iteration when `target` is given; `each` is told of
 /// every round (with its run, for its sample).

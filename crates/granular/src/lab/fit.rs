@@ -310,11 +310,7 @@ pub fn fit(
     memo: &mut Memo,
     save: Save,
 ) -> Result<(LabMaterial, Vec<Fitted>), Error> {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| Error::Run(format!("cannot start {threads} lab workers: {e}")))?;
-    pool.install(|| fit_in_order(m, spec, memo, save))
+    super::workers(threads)?.install(|| fit_in_order(m, spec, memo, save))
 }
 
 fn fit_in_order(

@@ -277,20 +277,16 @@ pub struct GrainSize {
 /// Reads and checks a lab material file; errors are located `FILE:LINE:COL: key: ...`.
 pub fn parse(file: &str, text: &str) -> Result<LabMaterial, Error> {
     let m: LabMaterial = toml::from_str(text).map_err(|e| {
-        let (line, col) = e.span().map(|r| line_col(text, r.start)).unwrap_or((1, 1));
+        let (line, col) = e
+            .span()
+            .map(|r| scenario::line_col(text, r.start))
+            .unwrap_or((1, 1));
         Error::Input(format!("{file}:{line}:{col}: {}", e.message()))
     })?;
     m.check().map_err(|(path, msg)| {
         Error::Input(scenario::located(file, text, &path, &msg).to_string())
     })?;
     Ok(m)
-}
-
-fn line_col(text: &str, offset: usize) -> (usize, usize) {
-    let before = &text[..offset.min(text.len())];
-    let line = before.matches('\n').count() + 1;
-    let col = before.len() - before.rfind('\n').map_or(0, |k| k + 1) + 1;
-    (line, col)
 }
 
 type Bad = (KeyPath, String);
@@ -301,6 +297,15 @@ fn need(ok: bool, path: KeyPath, msg: impl Into<String>) -> Result<(), Bad> {
     } else {
         Err((path, msg.into()))
     }
+}
+
+/// A count within [lo, hi]; `what` follows the range in the message.
+fn count_in(path: KeyPath, v: usize, lo: usize, hi: usize, what: &str) -> Result<(), Bad> {
+    need(
+        (lo..=hi).contains(&v),
+        path,
+        format!("{v} is invalid: expected {lo} to {hi}{what}"),
+    )
 }
 
 fn positive(path: KeyPath, v: f64, what: &str) -> Result<(), Bad> {
@@ -469,11 +474,7 @@ impl LabMaterial {
             p.k("free"),
             "[] is invalid: expected at least one parameter",
         )?;
-        need(
-            (2..=50).contains(&f.max_evaluations),
-            p.k("max_evaluations"),
-            format!("{} is invalid: expected 2 to 50", f.max_evaluations),
-        )?;
+        count_in(p.k("max_evaluations"), f.max_evaluations, 2, 50, "")?;
         for (i, free) in f.free.iter().enumerate() {
             let q = free.quantity();
             need(
@@ -539,10 +540,12 @@ impl LabMaterial {
             dn.tolerance,
             "a tolerance [kg/m^3]",
         )?;
-        need(
-            (1..=50).contains(&dn.max_iterations),
+        count_in(
             r("density").k("max_iterations"),
-            format!("{} is invalid: expected 1 to 50", dn.max_iterations),
+            dn.max_iterations,
+            1,
+            50,
+            "",
         )?;
         let o = &self.oedometer;
         let op = r("oedometer");
@@ -558,14 +561,8 @@ impl LabMaterial {
                 o.max_stress, o.min_stress
             ),
         )?;
-        need(
-            (2..=10).contains(&o.cycles),
-            op.k("cycles"),
-            format!(
-                "{} is invalid: expected 2 to 10 (E' is read from the 2nd loop on)",
-                o.cycles
-            ),
-        )?;
+        let why = " (E' is read from the 2nd loop on)";
+        count_in(op.k("cycles"), o.cycles, 2, 10, why)?;
         let b = &self.shear_box;
         let bp = r("shear_box");
         fits(bp.k("length"), b.length, 8.0)?;
@@ -598,11 +595,7 @@ impl LabMaterial {
         }
         let rp = r("repose");
         let rs = &self.repose;
-        need(
-            (50..=100_000).contains(&rs.count),
-            rp.k("count"),
-            format!("{} is invalid: expected 50 to 100000 grains", rs.count),
-        )?;
+        count_in(rp.k("count"), rs.count, 50, 100_000, " grains")?;
         fits(rp.k("width"), rs.width, 6.0)?;
         fits(rp.k("pour_width"), rs.pour_width, 3.0)?;
         positive(rp.k("gate_speed"), rs.gate_speed, "a speed [m/s]")?;

@@ -120,6 +120,14 @@ pub fn scenarios(m: &LabMaterial, porosity: f64) -> Vec<(String, String)> {
     out
 }
 
+/// A pool of `threads` lab workers (0: one per core).
+fn workers(threads: usize) -> Result<rayon::ThreadPool, Error> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| Error::Run(format!("cannot start {threads} lab workers: {e}")))
+}
+
 /// Runs the whole suite on `threads` workers (0: one per core); `finished` is told of every
 /// run as it ends (from the worker that ran it).
 pub fn calibrate(
@@ -138,10 +146,7 @@ pub fn calibrate(
     let mut tuned = m.clone();
     tuned.material.density = Some(last.particle_density);
     let porosity = last.porosity;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| Error::Run(format!("cannot start {threads} lab workers: {e}")))?;
+    let pool = workers(threads)?;
     let jobs = jobs(&tuned);
     let outcomes: Vec<Result<Outcome, Error>> = pool.install(|| {
         use rayon::prelude::*;

@@ -157,9 +157,8 @@ pub fn measure(m: &LabMaterial, run: &LabRun) -> Result<OedometerResult, Error> 
 
 /// The lid's starting height, from the scenario it ran.
 fn lid_start(run: &LabRun) -> Result<f64, Error> {
-    let s = crate::scenario::parse("oedometer.toml", &run.text)
-        .map_err(|e| Error::Run(e.to_string()))?;
-    s.walls
+    run.scenario
+        .walls
         .iter()
         .find(|w| w.name == "lid")
         .map(|w| w.position[1])

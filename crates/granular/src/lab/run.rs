@@ -44,6 +44,8 @@ impl StageEnd {
 pub struct LabRun {
     /// The scenario text it ran.
     pub text: String,
+    /// The scenario parsed from it.
+    pub scenario: crate::scenario::Scenario,
     /// The series' column names.
     pub columns: Vec<String>,
     /// The series' rows.
@@ -113,6 +115,7 @@ pub fn run_lab(name: &str, text: String) -> Result<LabRun, Error> {
     let p = run.progress();
     Ok(LabRun {
         text,
+        scenario: run.scenario().clone(),
         columns: p.columns.clone(),
         rows: p.rows.clone(),
         stages: ends.0,
@@ -121,7 +124,9 @@ pub fn run_lab(name: &str, text: String) -> Result<LabRun, Error> {
     })
 }
 
-/// Least-squares straight line y = a + b x through the points: (a, b).
+/// Ordinary least-squares line y = a + b x through the points: (a, b). (The envelope and the
+/// heap regress height or strength on x; `rig::analysis::fit_line` is the total least squares
+/// of the rupture line, a different fit.)
 pub fn fit_line(x: &[f64], y: &[f64]) -> Option<(f64, f64)> {
     let n = x.len() as f64;
     if x.len() < 2 {

@@ -211,7 +211,7 @@ pub fn measure(m: &LabMaterial, run: &LabRun, sigma: f64, steel: bool) -> Result
         consolidated: run.stage("consolidate").converged == Some(true),
         grains: s.particles.bodies.len(),
         wall_clock_s: run.wall_clock_s,
-        curve: curve.iter().map(|c| [c[0], c[1], c[2], c[3]]).collect(),
+        curve,
     })
 }
 

@@ -17,18 +17,10 @@ pub fn apply_stage_motions(s: &Scenario, stage: usize, state: &mut State) -> Res
         if m.velocity.is_some() || m.profile.is_some() {
             b.motion.profile = build::profile(m.velocity, m.profile.as_ref(), t0);
         }
-        if let Some(target) = m.target_stress {
-            for dof in [&mut b.motion.x, &mut b.motion.y] {
-                if let DofMode::Servo(servo) = dof {
-                    servo.target_stress = target;
-                }
-            }
-        }
-        if let Some(speed) = m.max_speed {
-            for dof in [&mut b.motion.x, &mut b.motion.y] {
-                if let DofMode::Servo(servo) = dof {
-                    servo.max_speed = speed;
-                }
+        for dof in [&mut b.motion.x, &mut b.motion.y] {
+            if let DofMode::Servo(servo) = dof {
+                servo.target_stress = m.target_stress.unwrap_or(servo.target_stress);
+                servo.max_speed = m.max_speed.unwrap_or(servo.max_speed);
             }
         }
     }
