@@ -216,6 +216,7 @@ pub fn rain_disks(state: &mut State, region: [Vec2; 2], count: usize, radii: [f6
         }),
         seed,
         attempts: 1000,
+        keep_out: Vec::new(),
     };
     rain_fill(state, &fill).unwrap();
 }

@@ -199,6 +199,7 @@ fn settled_corn_bed_reaches_equilibrium_with_thesis_packing() {
         grain: Grain::Clump(template, SizeDistribution::Uniform { min: 0.8, max: 1.2 }),
         seed: 1,
         attempts: 2000,
+        keep_out: Vec::new(),
     };
     rain_fill(&mut state, &fill).unwrap();
     let mut cpu = CpuBackend::new(0).unwrap();
@@ -289,6 +290,7 @@ fn rain_fill_keeps_clear_of_walls_and_grains() {
         }),
         seed: 9,
         attempts: 2000,
+        keep_out: Vec::new(),
     };
     let mut again = state.clone();
     rain_fill(&mut state, &fill).unwrap();
@@ -311,4 +313,103 @@ fn rain_fill_keeps_clear_of_walls_and_grains() {
             assert!((p.pos[k] - p.pos[l]).norm() >= p.radius[k] + p.radius[l]);
         }
     }
+}
+
+/// A raked blade (alpha 45 deg) standing in a rain region: the grains start outside its outline
+/// (none inside the plate), the region's count is the free area's (the plate taken off), and the
+/// wedge under the blade's back is rained at the region's solid fraction (rain regions used to
+/// avoid the blade's bounding box, which left that wedge empty). What the rain cannot do is
+/// fill it once the grains settle: nothing falls in under an overhang (measured on this case,
+/// settled to 1e-3: porosity 0.90 under the back against 0.19 ahead of the blade), which only a
+/// tool placed into a settled bed avoids (docs/scenarios.md).
+#[test]
+fn rain_fills_around_a_raked_blade_and_under_its_back() {
+    let text = r#"
+[input]
+version = 1
+[simulation]
+time_step = 2e-5
+seed = 3
+thickness = 0.2
+local_damping = 0.7
+[[materials]]
+name = "grain"
+density = 855.0
+kn = 4.2e5
+ks = 4.2e5
+friction = 0.3
+[[materials]]
+name = "steel"
+rigid = true
+friction = 0.2
+[[walls]]
+name = "box"
+  [[walls.elements]]
+  type = "box"
+  material = "steel"
+  lo = [0.0, 0.0]
+  hi = [0.3, 0.3]
+[[blades]]
+name = "blade"
+material = "steel"
+height = 0.2
+alpha_deg = 45.0
+depth = 0.08
+thickness = 0.01
+tip_x = 0.2
+surface_y = 0.14
+[[particles]]
+material = "grain"
+region = [[0.002, 0.002], [0.298, 0.25]]
+solid_fraction = 0.4
+radius = { min = 2.5e-3, max = 3.5e-3 }
+[[stages]]
+name = "fill"
+type = "settle"
+ratio = 1e-3
+max_steps = 1000
+"#;
+    let scenario = granular::scenario::parse("raked.toml", text).expect("a valid scenario");
+    let blade = &scenario.blades[0];
+    let outline = granular::scenario::blade_outline(blade);
+    let state = granular::build::build_state(&scenario).expect("built");
+    let p = &state.particles.pebbles;
+    let disk_area = |k: usize| PI * p.radius[k] * p.radius[k];
+    // No grain inside the plate or touching its outline.
+    for k in 0..p.len() {
+        assert!(
+            !granular_core::math::polygon_contains(&outline, p.pos[k]),
+            "pebble {k} at {:?} starts inside the blade",
+            p.pos[k]
+        );
+    }
+    // The count is the free area's: the region less the plate, at the solid fraction.
+    let (lo, hi) = (Vec2::new(0.002, 0.002), Vec2::new(0.298, 0.25));
+    let free = (hi.x - lo.x) * (hi.y - lo.y)
+        - granular_core::math::polygon_area(&granular_core::math::clip_to_rect(&outline, lo, hi));
+    let mean_disk = PI * (2.5e-3f64.powi(2) + 2.5e-3 * 3.5e-3 + 3.5e-3f64.powi(2)) / 3.0;
+    assert_eq!(p.len(), (0.4 * free / mean_disk).round() as usize);
+    // (The placed disks are ~3 % smaller than the distribution's mean: each attempt draws a new
+    // size, and the small ones fit more often.)
+    let rained = (0..p.len()).map(disk_area).sum::<f64>() / free;
+    assert!(rel(rained, 0.4) < 0.05, "rained fraction {rained}");
+    // The wedge under the blade's back, rained as everywhere else.
+    let under = [
+        outline[3],
+        outline[2],
+        Vec2::new(outline[2].x, outline[3].y),
+    ];
+    let (mut inside, mut count) = (0.0, 0);
+    for k in 0..p.len() {
+        if granular_core::math::polygon_contains(&under, p.pos[k]) {
+            inside += disk_area(k);
+            count += 1;
+        }
+    }
+    let wedge = inside / granular_core::math::polygon_area(&under);
+    // 141 grains here: the binomial scatter of their area is ~9 %.
+    assert!(
+        count > 50 && rel(wedge, rained) < 0.3,
+        "wedge under the back: {count} grains, solid fraction {wedge} (region {rained})"
+    );
 }

@@ -187,15 +187,10 @@ thickness = {BLADE_T}
 tip_x = {TIP_X}
 surface_y = {SURFACE}                # nominal fill height D
 '''
-    t += "\n# Grains below, in front of, behind and above the blade (none may start inside it).\n"
-    t += rain(material, (0.003, 0.003), (LENGTH - 0.003, bottom - 0.002))
-    t += rain(material, (TIP_X + 0.002, bottom - 0.002), (LENGTH - 0.003, RAIN_TOP))
-    # (a narrow strip behind a raked blade: a looser rain fits it)
-    t += rain(material, (0.003, bottom - 0.002), (back_x - 0.002, RAIN_TOP), 0.35)
-    # Above a raked blade: these grains land on the inclined face and fill the wedge over it.
-    top = tip_y + BLADE_H * math.sin(a)
-    if TIP_X - back_x > 0.05 and RAIN_TOP - top > 0.05:
-        t += rain(material, (back_x - 0.002, top + 0.002), (TIP_X + 0.002, RAIN_TOP))
+    # One rain over the whole box: the grains keep out of the blade's outline, so the wedges over
+    # and under a raked blade are filled as everywhere else (the blade's count is taken off).
+    t += "\n# Grains all round the blade (rained grains start outside its outline).\n"
+    t += rain(material, (0.003, 0.003), (LENGTH - 0.003, RAIN_TOP))
     t += SETTLE
     t += LEVEL
     t += f'''

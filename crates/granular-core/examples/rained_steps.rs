@@ -29,6 +29,7 @@ fn main() -> std::result::Result<(), Box<dyn std::error::Error>> {
         }),
         seed: 7,
         attempts: 1000,
+        keep_out: Vec::new(),
     };
     // The settle box is only as high as its 10-disk lattice: a taller one.
     state.walls = Default::default();

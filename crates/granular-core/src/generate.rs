@@ -131,11 +131,16 @@ pub struct RainFill {
     pub seed: u64,
     /// Attempts per grain before giving up.
     pub attempts: usize,
+    /// Closed outlines (polygons, corners in order) of solid tools standing in the region: no
+    /// grain starts inside one. The outline's edges are walls, which every grain clears anyway;
+    /// this keeps out the grains small enough to fit inside a thick tool without touching it.
+    #[serde(default)]
+    pub keep_out: Vec<Vec<Vec2>>,
 }
 
 /// Places `count` grains at random non-overlapping positions (and random orientations) inside the
-/// region, clear of the existing grains and of every wall element; errors if the region is too
-/// full. Returns the body indices.
+/// region, clear of the existing grains, of every wall element and of the inside of every
+/// [`RainFill::keep_out`] outline; errors if the region is too full. Returns the body indices.
 pub fn rain_fill(state: &mut State, spec: &RainFill) -> Result<Vec<usize>> {
     let material = state.materials.id(&spec.material)?;
     if !(spec.hi.x > spec.lo.x && spec.hi.y > spec.lo.y) {
@@ -239,7 +244,12 @@ pub fn rain_fill(state: &mut State, spec: &RainFill) -> Result<Vec<usize>> {
                     .iter()
                     .all(|e| crate::narrow_phase::element_distance(e, p) >= *r)
             });
-            if !free || !clear_of_walls {
+            let outside_tools = disks.iter().all(|(c, _)| {
+                spec.keep_out
+                    .iter()
+                    .all(|outline| !crate::math::polygon_contains(outline, centre + c))
+            });
+            if !free || !clear_of_walls || !outside_tools {
                 continue;
             }
             let b = match &template_props {

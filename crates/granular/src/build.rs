@@ -5,7 +5,7 @@ use crate::scenario::{self, root, KeyPath, Scenario, SizeSpec};
 use granular_core::body::ClumpTemplate;
 use granular_core::contact::{LawKind, Material, MaterialTable, PairOverride};
 use granular_core::generate::{lattice_fill, rain_fill, Grain, RainFill, SizeDistribution};
-use granular_core::math::Vec2;
+use granular_core::math::{clip_to_rect, polygon_area, Vec2};
 use granular_core::measure::Region;
 use granular_core::prelude::*;
 use granular_core::wall::VelocityProfile;
@@ -70,6 +70,18 @@ pub fn template(s: &Scenario, name: &str) -> Option<ClumpTemplate> {
     .ok()
 }
 
+/// The outlines a `[[particles]]` entry's rained grains keep out of: the blades' (a lattice
+/// region may not overlap a tool at all, and a bucket's plates are walls the rain clears).
+fn rain_keep_out(s: &Scenario, index: usize) -> Vec<Vec<Vec2>> {
+    if s.particles[index].method == "lattice" {
+        return Vec::new();
+    }
+    s.blades
+        .iter()
+        .map(|b| scenario::blade_outline(b).to_vec())
+        .collect()
+}
+
 /// The number of grains a `[[particles]]` entry asks for.
 pub fn grain_count(s: &Scenario, index: usize) -> usize {
     let g = &s.particles[index];
@@ -77,7 +89,13 @@ pub fn grain_count(s: &Scenario, index: usize) -> usize {
         return n;
     }
     let f = g.solid_fraction.unwrap_or(0.0);
-    let area = (g.region[1][0] - g.region[0][0]) * (g.region[1][1] - g.region[0][1]);
+    // The free area: the region less the blades standing in it (rained grains keep out of them).
+    let (lo, hi) = (v2(g.region[0]), v2(g.region[1]));
+    let area = (hi.x - lo.x) * (hi.y - lo.y)
+        - rain_keep_out(s, index)
+            .iter()
+            .map(|outline| polygon_area(&clip_to_rect(outline, lo, hi)))
+            .sum::<f64>();
     let grain_area = match (&g.radius, &g.clump, &g.scale) {
         (Some(r), _, _) => std::f64::consts::PI * mean_square(r),
         (None, Some(c), Some(sc)) => match template(s, c) {
@@ -390,6 +408,7 @@ pub fn build_state(s: &Scenario) -> std::result::Result<State, BuildError> {
                     grain,
                     seed,
                     attempts: g.attempts,
+                    keep_out: rain_keep_out(s, i),
                 },
             )
             .map_err(at(p))?;

@@ -2525,12 +2525,16 @@ pub fn bucket_spec(b: &BucketSection) -> rig::geometry::BucketSpec {
     }
 }
 
+/// A blade's outline (its four corners in order) at its creation pose.
+pub fn blade_outline(b: &BladeSection) -> [granular_core::math::Vec2; 4] {
+    blade_spec(b).geometry(b.tip_x, b.surface_y).corners
+}
+
 /// Bounding box `[[x0, y0], [x1, y1]]` of a blade's outline at its creation pose.
 pub fn blade_bounds(b: &BladeSection) -> [[f64; 2]; 2] {
-    let g = blade_spec(b).geometry(b.tip_x, b.surface_y);
     let mut lo = [f64::INFINITY; 2];
     let mut hi = [f64::NEG_INFINITY; 2];
-    for c in g.corners {
+    for c in blade_outline(b) {
         lo = [lo[0].min(c.x), lo[1].min(c.y)];
         hi = [hi[0].max(c.x), hi[1].max(c.y)];
     }
@@ -2713,26 +2717,37 @@ fn tools<'a>(
         motion(&p, &b.velocity, &b.profile)?;
         tool_motion(&p, kind, n, b.velocity, b.profile.as_deref())?;
     }
-    // Rained or lattice grains are placed without regard to walls: none may start in a tool.
-    let boxes: Vec<(&str, [[f64; 2]; 2])> = s
+    // Rained grains are placed clear of every wall and outside every blade's outline, so a rain
+    // region may reach into a blade (the wedge under a raked face is filled as everywhere else).
+    // A bucket's outline is not a closed polygon, and lattice grains are placed without regard to
+    // walls: no region of those may start inside a tool.
+    let boxes: Vec<(&str, [[f64; 2]; 2], bool)> = s
         .blades
         .iter()
-        .map(|b| (b.name.as_str(), blade_bounds(b)))
+        .map(|b| (b.name.as_str(), blade_bounds(b), true))
         .chain(
             s.buckets
                 .iter()
-                .map(|b| (b.name.as_str(), bucket_bounds(b))),
+                .map(|b| (b.name.as_str(), bucket_bounds(b), false)),
         )
         .collect();
     for (i, g) in s.particles.iter().enumerate() {
         let r = g.region;
-        for (name, bb) in &boxes {
+        for (name, bb, closed) in &boxes {
+            if *closed && g.method != "lattice" {
+                continue;
+            }
             if r[0][0] < bb[1][0] && r[1][0] > bb[0][0] && r[0][1] < bb[1][1] && r[1][1] > bb[0][1]
             {
+                let why = if *closed {
+                    "lattice grains are placed without regard to walls"
+                } else {
+                    "grains are placed clear of a bucket's plates, not of the space they enclose"
+                };
                 return bad(
                     root("particles").i(i).k("region"),
                     format!(
-                        "overlaps \"{name}\" (its outline spans [[{:.4}, {:.4}], [{:.4}, {:.4}]]): grains are placed without regard to walls, so none may start inside a tool; fill around it",
+                        "overlaps \"{name}\" (its outline spans [[{:.4}, {:.4}], [{:.4}, {:.4}]]): {why}, so none may start inside it; fill around it",
                         bb[0][0], bb[0][1], bb[1][0], bb[1][1]
                     ),
                 );
