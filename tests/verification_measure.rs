@@ -413,3 +413,117 @@ max_steps = 1000
         "wedge under the back: {count} grains, solid fraction {wedge} (region {rained})"
     );
 }
+
+/// The same raked blade put into the settled bed (`placed_at`): it waits above the rain while the
+/// bed settles, then the grains overlapping its outline are removed and it moves in, so the bed
+/// under its back is as packed as beside it - what raining round the tool cannot give (0.90
+/// porosity there). The blade's displacement counts from its pose, and the removed grains are
+/// exactly those that overlapped the outline.
+#[test]
+fn a_blade_placed_into_the_settled_bed_has_grain_under_its_back() {
+    let text = r#"
+[input]
+version = 1
+[simulation]
+time_step = 2e-5
+seed = 3
+thickness = 0.2
+local_damping = 0.7
+[[materials]]
+name = "grain"
+density = 855.0
+kn = 4.2e5
+ks = 4.2e5
+friction = 0.3
+[[materials]]
+name = "steel"
+rigid = true
+friction = 0.2
+[[walls]]
+name = "box"
+  [[walls.elements]]
+  type = "box"
+  material = "steel"
+  lo = [0.0, 0.0]
+  hi = [0.3, 0.3]
+[[blades]]
+name = "blade"
+material = "steel"
+height = 0.2
+alpha_deg = 45.0
+depth = 0.08
+thickness = 0.01
+tip_x = 0.2
+surface_y = 0.14
+placed_at = "place"
+[[particles]]
+material = "grain"
+region = [[0.002, 0.002], [0.298, 0.25]]
+solid_fraction = 0.4
+radius = { min = 2.5e-3, max = 3.5e-3 }
+[[stages]]
+name = "fill"
+type = "settle"
+ratio = 1e-3
+check_every = 500
+max_steps = 60000
+[[stages]]
+name = "place"
+type = "settle"
+ratio = 1e-3
+check_every = 500
+max_steps = 20000
+"#;
+    let scenario = granular::scenario::parse("placed.toml", text).expect("a valid scenario");
+    let outline = granular::scenario::blade_outline(&scenario.blades[0]);
+    let mut run =
+        granular::run::Run::new(scenario, text.into(), "placed.toml", "cpu", 1, "f64").unwrap();
+    // While the bed settles the blade waits above it, touching nothing.
+    let waiting = run.state().walls.bodies[1].pos;
+    let lowest_waiting = run
+        .state()
+        .walls
+        .elements
+        .iter()
+        .filter(|e| e.body == 1)
+        .flat_map(|e| match e.world {
+            granular_core::wall::Shape::Segment { start, end } => [start.y, end.y],
+            _ => unreachable!(),
+        })
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        lowest_waiting > 0.25,
+        "waits above the rain: {lowest_waiting}"
+    );
+    run.advance(&mut granular::run::Quiet, None).unwrap();
+    let stages = &run.progress().stages;
+    assert_eq!(stages[0].placed, None);
+    let removed = stages[1]
+        .placed
+        .expect("the blade entered at the second stage");
+    assert!(removed > 20, "{removed} grains made room for the blade");
+    let s = run.state();
+    let blade = &s.walls.bodies[1];
+    assert!(blade.pos.y < waiting.y && blade.displacement.norm() == 0.0);
+    // No grain inside the plate after it entered and the bed settled round it.
+    let p = &s.particles.pebbles;
+    assert!((0..p.len()).all(|k| !granular_core::math::polygon_contains(&outline, p.pos[k])));
+    let y0 = outline[3].y;
+    let porosity_at = |lo: (f64, f64), hi: (f64, f64)| {
+        porosity(
+            s,
+            &Region::Rect {
+                lo: Vec2::new(lo.0, lo.1),
+                hi: Vec2::new(hi.0, hi.1),
+            },
+        )
+    };
+    let under_back = porosity_at((0.12, y0), (0.17, y0 + 0.02));
+    let ahead = porosity_at((0.22, y0), (0.29, y0 + 0.02));
+    let below = porosity_at((0.1, y0 - 0.03), (0.17, y0));
+    eprintln!("porosity: under the back {under_back:.3}, ahead {ahead:.3}, below {below:.3}");
+    assert!(
+        (under_back - ahead).abs() < 0.05 && (below - ahead).abs() < 0.05,
+        "under the back {under_back}, ahead {ahead}, below {below}"
+    );
+}

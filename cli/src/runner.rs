@@ -292,6 +292,14 @@ struct Writer<'a> {
 impl Observer for Writer<'_> {
     fn stage_started(&mut self, v: &View) {
         let log = v.progress.stages.last().expect("started");
+        if let (Some(n), false) = (log.placed, self.sess.quiet) {
+            self.pb.suspend(|| {
+                eprintln!(
+                    "stage {}: blades put into the bed, {n} bodies removed from their outlines",
+                    log.name
+                )
+            });
+        }
         if let (Some(n), false) = (log.struck_off, self.sess.quiet) {
             let level = v.scenario.stages[v.progress.stage]
                 .strike_off

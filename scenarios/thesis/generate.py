@@ -186,10 +186,13 @@ depth = {h:.3f}                    # h [m]
 thickness = {BLADE_T}
 tip_x = {TIP_X}
 surface_y = {SURFACE}                # nominal fill height D
+placed_at = "level"             # waits above the rain; put into the settled bed at the level stage
 '''
-    # One rain over the whole box: the grains keep out of the blade's outline, so the wedges over
-    # and under a raked blade are filled as everywhere else (the blade's count is taken off).
-    t += "\n# Grains all round the blade (rained grains start outside its outline).\n"
+    # The bed is rained over the whole box and settled without the blade, which is then put into
+    # it (the grains overlapping its outline removed) and the bed settles again round it: raining
+    # round a raked blade leaves the wedge under its back nearly empty (nothing falls in under an
+    # overhang).
+    t += "\n# Grains over the whole box; the blade enters the settled bed at the level stage.\n"
     t += rain(material, (0.003, 0.003), (LENGTH - 0.003, RAIN_TOP))
     t += SETTLE
     t += LEVEL

@@ -78,8 +78,26 @@ fn rain_keep_out(s: &Scenario, index: usize) -> Vec<Vec<Vec2>> {
     }
     s.blades
         .iter()
+        .filter(|b| b.placed_at.is_none())
         .map(|b| scenario::blade_outline(b).to_vec())
         .collect()
+}
+
+/// Where a blade put into the bed later waits: moved straight up until its lowest corner is four
+/// grain radii above the highest particle region (the rained grains only fall, so none reaches
+/// it; `run::place_blades` moves it back).
+pub fn waiting_offset(s: &Scenario, b: &scenario::BladeSection) -> Vec2 {
+    let lowest = scenario::blade_outline(b)
+        .iter()
+        .map(|c| c.y)
+        .fold(f64::INFINITY, f64::min);
+    let top = s
+        .particles
+        .iter()
+        .map(|g| g.region[1][1])
+        .fold(f64::NEG_INFINITY, f64::max);
+    let clearance = top + 4.0 * largest_radius(s) - lowest;
+    Vec2::new(0.0, clearance.max(0.0))
 }
 
 /// The number of grains a `[[particles]]` entry asks for.
@@ -444,7 +462,7 @@ fn add_tools(s: &Scenario, state: &mut State) -> std::result::Result<(), BuildEr
             .materials
             .id(&b.material)
             .map_err(at(p.k("material")))?;
-        rig::geometry::add_blade(
+        let (tool, _) = rig::geometry::add_blade(
             &mut state.walls,
             &b.name,
             mat,
@@ -454,7 +472,12 @@ fn add_tools(s: &Scenario, state: &mut State) -> std::result::Result<(), BuildEr
             profile(b.velocity, b.profile.as_ref(), 0.0),
         )
         .map_err(rig_err(p))?;
+        if b.placed_at.is_some() {
+            let body = &mut state.walls.bodies[tool.body as usize];
+            body.pos += waiting_offset(s, b);
+        }
     }
+    state.walls.update_world();
     let beta = rig_tilt(s);
     for (i, b) in s.buckets.iter().enumerate() {
         let p = root("buckets").i(i);

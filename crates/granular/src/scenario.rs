@@ -413,6 +413,12 @@ pub struct BladeSection {
     pub velocity: Option<[f64; 3]>,
     /// Initial piecewise-linear velocity `[[t, vx, 0, 0], ...]`.
     pub profile: Option<Vec<[f64; 4]>>,
+    /// The stage at whose start the blade is put into the bed (a tool placed into a settled
+    /// sample, as PFC users do): until then it waits at rest above every particle region and
+    /// touches nothing; at that stage's start the grains overlapping its outline are removed and
+    /// it is moved to its pose (its displacement counts from there). Default: in place from the
+    /// start.
+    pub placed_at: Option<String>,
 }
 
 fn default_blade_thickness() -> f64 {
@@ -2637,6 +2643,24 @@ fn tools<'a>(
         finite(p.k("transducer_offset"), b.transducer_offset)?;
         motion(&p, &b.velocity, &b.profile)?;
         tool_motion(&p, ToolKind::Blade, n, b.velocity, b.profile.as_deref())?;
+        if let Some(stage) = &b.placed_at {
+            if !s.stages.iter().any(|st| &st.name == stage) {
+                let names: Vec<&str> = s.stages.iter().map(|st| st.name.as_str()).collect();
+                return bad(
+                    p.k("placed_at"),
+                    format!(
+                        "\"{stage}\" is not a stage: expected one of {names:?} (the stage at whose start the blade is put into the bed)"
+                    ),
+                );
+            }
+            let moving = b.profile.is_some() || b.velocity.is_some_and(|v| v != [0.0; 3]);
+            if moving {
+                return bad(
+                    p.k("placed_at"),
+                    "a blade put into the bed later waits at rest: give its motion as a stage motion of that stage or a later one, not as velocity or profile",
+                );
+            }
+        }
     }
     for (i, b) in s.buckets.iter().enumerate() {
         let p = root("buckets").i(i);
@@ -2718,12 +2742,13 @@ fn tools<'a>(
         tool_motion(&p, kind, n, b.velocity, b.profile.as_deref())?;
     }
     // Rained grains are placed clear of every wall and outside every blade's outline, so a rain
-    // region may reach into a blade (the wedge under a raked face is filled as everywhere else).
+    // region may reach into a blade (the wedge under a raked blade is rained as everywhere else).
     // A bucket's outline is not a closed polygon, and lattice grains are placed without regard to
     // walls: no region of those may start inside a tool.
     let boxes: Vec<(&str, [[f64; 2]; 2], bool)> = s
         .blades
         .iter()
+        .filter(|b| b.placed_at.is_none())
         .map(|b| (b.name.as_str(), blade_bounds(b), true))
         .chain(
             s.buckets

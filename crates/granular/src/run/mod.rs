@@ -16,7 +16,7 @@ mod stages;
 pub use checkpoint::{read_checkpoint, write_checkpoint, CHECKPOINT_FILE};
 pub use loads::{apply_side_friction, remove_excess};
 pub use progress::{text_hash, Progress, RemovalLog, StageLog};
-pub use stages::{apply_stage_motions, stage_len, stage_state, StageState};
+pub use stages::{apply_stage_motions, place_blades, stage_len, stage_state, StageState};
 
 use crate::build::build_state;
 use crate::frame::frame_of;
@@ -120,8 +120,8 @@ pub struct View<'a> {
 
 /// Told of what happens while a run advances; every method has a default that does nothing.
 pub trait Observer {
-    /// A stage started: its motions are applied and its strike-off done (the last of
-    /// `progress.stages`, with `struck_off`).
+    /// A stage started: its motions are applied, its blades placed and its strike-off done (the
+    /// last of `progress.stages`, with `placed` and `struck_off`).
     fn stage_started(&mut self, _view: &View) {}
     /// A stage ended (the last of `progress.stages`).
     fn stage_finished(&mut self, _view: &View) {}
@@ -427,6 +427,7 @@ fn drive(
         if !p.stage_started {
             let state = cpu.state_mut().expect("uploaded");
             apply_stage_motions(s, p.stage, state)?;
+            let placed = place_blades(s, p.stage, state)?;
             let struck_off = match s.stages[p.stage].strike_off {
                 Some(level) => {
                     let strike = rig::constant_depth::ConstantDepth {
@@ -451,6 +452,7 @@ fn drive(
                 ratio: None,
                 converged: None,
                 struck_off,
+                placed,
             });
             p.stage_started = true;
             p.last_ratio = None;

@@ -28,6 +28,9 @@ pub struct StageLog {
     pub converged: Option<bool>,
     /// Bodies removed by the stage's `strike_off` at its start.
     pub struck_off: Option<usize>,
+    /// Bodies removed at its start to make room for the blades put into the bed then
+    /// (`[[blades]] placed_at`).
+    pub placed: Option<usize>,
 }
 
 /// The run's progress, checkpointed with the state.

@@ -3,8 +3,10 @@
 
 use super::Progress;
 use crate::build;
-use crate::scenario::Scenario;
+use crate::scenario::{self, Scenario};
 use crate::Error;
+use granular_core::math::{polygon_contains, Vec2};
+use granular_core::narrow_phase::element_distance;
 use granular_core::state::State;
 use granular_core::wall::motion::DofMode;
 
@@ -25,6 +27,50 @@ pub fn apply_stage_motions(s: &Scenario, stage: usize, state: &mut State) -> Res
         }
     }
     Ok(())
+}
+
+/// Puts the blades whose `placed_at` is `stage` into the bed: each moves from where it waited
+/// back to its pose, at rest, with its displacement counted from there, and the grains with a
+/// pebble inside its outline or touching it are removed. Returns the number of bodies removed,
+/// or `None` when no blade enters at this stage.
+pub fn place_blades(s: &Scenario, stage: usize, state: &mut State) -> Result<Option<usize>, Error> {
+    let name = &s.stages[stage].name;
+    let entering: Vec<_> = s
+        .blades
+        .iter()
+        .filter(|b| b.placed_at.as_ref() == Some(name))
+        .collect();
+    if entering.is_empty() {
+        return Ok(None);
+    }
+    let mut remove = vec![false; state.particles.bodies.len()];
+    for b in entering {
+        let id = state.walls.body_id(&b.name)?;
+        let body = &mut state.walls.bodies[id as usize];
+        body.pos -= build::waiting_offset(s, b);
+        body.displacement = Vec2::zeros();
+        (body.vel, body.vel_previous) = (Vec2::zeros(), Vec2::zeros());
+        (body.omega, body.omega_previous) = (0.0, 0.0);
+        state.walls.update_world();
+        let outline = scenario::blade_outline(b);
+        let elements: Vec<_> = state
+            .walls
+            .elements
+            .iter()
+            .filter(|e| e.body == id)
+            .collect();
+        let p = &state.particles.pebbles;
+        for k in 0..p.len() {
+            let (c, r) = (p.pos[k], p.radius[k]);
+            if polygon_contains(&outline, c) || elements.iter().any(|e| element_distance(e, c) < r)
+            {
+                remove[p.body[k] as usize] = true;
+            }
+        }
+    }
+    let removed = state.remove_bodies(&remove)?;
+    state.contacts.stale = true;
+    Ok(Some(removed.bodies))
 }
 
 /// How close a servo must hold its target for a settle stage to end (PFC practice: a sample

@@ -198,3 +198,20 @@ fn a_stop_is_checkpointed_and_another_scenario_is_not_resumed() {
     );
     assert!(matches!(refused, Err(Error::Input(m)) if m.contains("scenario differs")));
 }
+
+/// A checkpoint of the previous format (GRNRUN03: stage logs without `placed`) is refused with a
+/// message naming its format, never misread.
+#[test]
+fn a_checkpoint_of_the_previous_format_is_refused_by_name() {
+    let dir = std::env::temp_dir().join(format!("granular_old_ckpt_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut bytes = b"GRNRUN03".to_vec();
+    bytes.extend([0u8; 64]);
+    std::fs::write(dir.join(CHECKPOINT_FILE), bytes).unwrap();
+    let e = read_checkpoint(&dir).unwrap_err().to_string();
+    assert!(
+        e.contains("older granular (format GRNRUN03") && e.contains("--force"),
+        "{e}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
