@@ -189,6 +189,37 @@ fn blade_run_writes_every_analysis_with_the_right_physics() {
             .unwrap()
             > 20
     );
+    // The theories' rupture lines for this blade (alpha 90, delta 14.3, phi 26.4, h 40 mm): the
+    // soil-mechanics crate's angles, each surfacing h / tan(angle) ahead of the tip; with wall
+    // friction both lie below Rankine's 45 - phi/2 = 31.8 deg.
+    let t = &summary["particles"]["rupture"]["theories"];
+    let p = granular::soil_mech::SoilParams {
+        width: 0.2,
+        density: 778.0,
+        ..granular::soil_mech::SoilParams::granular(26.4, 14.3, 90.0, 0.04)
+    };
+    let coulomb = granular::soil_mech::coulomb(&p)
+        .unwrap()
+        .force
+        .rupture_angle_deg
+        .unwrap();
+    let chars = granular::soil_mech::characteristics(&p)
+        .unwrap()
+        .force
+        .rupture_angle_deg
+        .unwrap();
+    for (name, expected) in [("Coulomb", coulomb), ("characteristics", chars)] {
+        let angle = t[name]["angle_deg"].as_f64().unwrap();
+        let ahead = t[name]["surfaces_ahead_of_tip_m"].as_f64().unwrap();
+        assert!(
+            (angle - expected).abs() < 1e-9 && angle < 31.8,
+            "{name}: {t}"
+        );
+        assert!(
+            (ahead - 0.04 / angle.to_radians().tan()).abs() < 1e-12,
+            "{name}: {t}"
+        );
+    }
     // The velocity field: no tracer faster than a few times the blade.
     let v = &summary["particles"]["velocity_field"];
     assert!((v["tool_speed_m_s"].as_f64().unwrap() - 0.1).abs() < 1e-6);

@@ -1263,6 +1263,52 @@ fn particle_fields(c: &mut Ctx, r: &Resolved, tool_body: usize) -> Result<Value,
         walls_end.clone(),
     ];
     let theory = c.inp.s.compare.as_ref().map(|cmp| 45.0 - 0.5 * cmp.phi_deg);
+    // The theories' rupture lines for the blade's own alpha and delta: straight from the tip at
+    // their rupture angle (Coulomb's optimum wedge; the characteristics' chord from the tip to
+    // where the outermost slip line surfaces), each reaching the undisturbed surface h above it.
+    let theories: Vec<(&str, f64, (u8, u8, u8))> = match (r.kind, depth, c.inp.s.compare.as_ref()) {
+        (ToolKind::Blade, Some(h), Some(cmp)) => {
+            let b = c.inp.s.blades.iter().find(|b| b.name == r.tool).unwrap();
+            let p = crate::compare::soil_params(
+                c.inp.s,
+                b,
+                cmp.phi_deg,
+                cmp.delta_deg,
+                cmp.bulk_density,
+                h,
+            );
+            [
+                (
+                    "Coulomb",
+                    soil_mech::coulomb(&p).map(|w| w.force.rupture_angle_deg),
+                    (255, 127, 14),
+                ),
+                (
+                    "characteristics",
+                    soil_mech::characteristics(&p).map(|w| w.force.rupture_angle_deg),
+                    (148, 103, 189),
+                ),
+            ]
+            .into_iter()
+            .filter_map(|(name, angle, col)| angle.ok().flatten().map(|a| (name, a, col)))
+            .collect()
+        }
+        _ => Vec::new(),
+    };
+    let surfaces_ahead = |angle_deg: f64| depth.map(|h| h / angle_deg.to_radians().tan());
+    for (_, angle, col) in &theories {
+        if let Some(dx) = surfaces_ahead(*angle) {
+            let h = depth.unwrap();
+            layers.push(Layer::Segments(vec![(
+                edge.x,
+                edge.y,
+                edge.x + dx,
+                edge.y + h,
+                2,
+                *col,
+            )]));
+        }
+    }
     layers.push(Layer::Points(
         zone.front
             .iter()
@@ -1306,7 +1352,14 @@ fn particle_fields(c: &mut Ctx, r: &Resolved, tool_body: usize) -> Result<Value,
                 format!("front of PDR >= {}, fitted", r.spec.moving_zone_pdr),
                 (44, 160, 44),
             ),
-        ],
+        ]
+        .into_iter()
+        .chain(
+            theories
+                .iter()
+                .map(|(name, angle, col)| (format!("{name}: {angle:.1} deg from the tip"), *col)),
+        )
+        .collect::<Vec<_>>(),
     )
     .map_err(plot_err)?;
     out.insert(
@@ -1322,6 +1375,19 @@ fn particle_fields(c: &mut Ctx, r: &Resolved, tool_body: usize) -> Result<Value,
             "rms_m": line.fit.map(|f| f.rms),
             "distance_ahead_at_surface_m": line.front.last().map(|q| q.x - front_x),
             "theory_45_minus_phi_over_2_deg": theory,
+            "theories": theories
+                .iter()
+                .map(|(name, angle, _)| {
+                    (
+                        name.to_string(),
+                        json!({
+                            "angle_deg": angle,
+                            "surfaces_ahead_of_tip_m": surfaces_ahead(*angle),
+                        }),
+                    )
+                })
+                .collect::<serde_json::Map<_, _>>(),
+            "tip_m": [edge.x, edge.y],
             "moving_zone": {
                 "pdr_limit": r.spec.moving_zone_pdr,
                 "front_points": zone.front.len(),
