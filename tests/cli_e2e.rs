@@ -436,3 +436,45 @@ fn bucket_on_its_free_arm_runs_with_its_parts_in_the_series() {
     assert!(last[k("bucket.dy")] < -1e-3, "{}", last[k("bucket.dy")]);
     assert!(out.join("plots/force_bucket.png").exists());
 }
+
+/// `bench --preset blade-corn-10k` (a short one): the corn bed of 10,000 two-disk clumps, the
+/// blade put in (the clumps it displaced removed), the cut timed with the ledger on; the blade
+/// travels exactly v n dt, particle-steps count disks. A blade preset on the GPU is refused.
+#[test]
+fn blade_bench_times_the_cut_of_a_corn_bed() {
+    let o = run(&[
+        "bench",
+        "--preset",
+        "blade-corn-10k",
+        "--settle",
+        "500",
+        "--steps",
+        "20",
+        "--threads",
+        "2",
+        "--json",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let b: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let (clumps, removed) = (
+        b["clumps"].as_u64().unwrap(),
+        b["removed_for_the_blade"].as_u64().unwrap(),
+    );
+    assert!(removed > 0 && clumps + removed == 10_000, "{b}");
+    assert_eq!(b["particles"].as_u64().unwrap(), 2 * clumps);
+    assert_eq!(b["energy_tracking"], true);
+    assert_eq!(
+        b["settle_steps"].as_u64().unwrap(),
+        1000,
+        "500 fill + 500 round the blade"
+    );
+    let dt = b["time_step_s"].as_f64().unwrap();
+    let travel = b["blade_travel_m"].as_f64().unwrap();
+    assert!((travel - 0.01 * 20.0 * dt).abs() < 1e-15, "{b}");
+    let o = run(&["bench", "--preset", "blade-corn-10k", "--backend", "gpu"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o).contains("expected cpu (the blade presets run on the CPU backend)"));
+    let o = run(&["bench", "--preset", "blade-corn-1k"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o).contains("blade-corn-10k"), "{}", text(&o));
+}

@@ -1,15 +1,17 @@
-//! `granular bench`: the settle benchmark (see `granular_core::presets`).
+//! `granular bench`: the settle benchmarks of single disks (see `granular_core::presets`) and the
+//! blade case of what users run (`granular::presets`).
 
 use crate::CliError;
 use granular_core::backend::{Backend, CpuBackend, GpuBackend, GpuOptions, GpuPrecision};
-use granular_core::measure::coordination_number;
+use granular_core::measure::{coordination_number, cycle_to_equilibrium};
 use granular_core::presets::{preset_particles, settle_bed, SETTLE_STEPS, TIMED_STEPS};
 use std::time::Instant;
 
 /// Arguments of `granular bench`.
 #[derive(clap::Args)]
 pub struct BenchArgs {
-    /// The standard system: settle-10k, settle-100k or settle-1m.
+    /// The standard system: settle-10k, settle-100k or settle-1m (single disks, no ledger), or
+    /// blade-corn-10k (corn clumps with the ledger, cut by a blade).
     #[arg(long, default_value = "settle-10k")]
     preset: String,
     /// Worker threads (0: one per core; at most 1024).
@@ -24,16 +26,18 @@ pub struct BenchArgs {
     /// Pair slots per pebble of the GPU backend.
     #[arg(long, default_value_t = GpuOptions::default().max_neighbours)]
     gpu_max_neighbours: u32,
-    /// Untimed settling steps.
-    #[arg(long, default_value_t = SETTLE_STEPS)]
-    settle: u64,
+    /// Untimed settling steps (blade presets: the most the fill settles for, to a ratio of 1e-3;
+    /// default 60,000).
+    #[arg(long)]
+    settle: Option<u64>,
     /// Timed steps.
     #[arg(long, default_value_t = TIMED_STEPS)]
     steps: u64,
-    /// Track the energy ledger (settling and timed section). Off by default: the benchmark is
-    /// the system LAMMPS runs, which keeps no energy ledger (`true` adds ours, ~1.5x the cost).
-    #[arg(long, default_value_t = false, action = clap::ArgAction::Set)]
-    energy: bool,
+    /// Track the energy ledger (settling and timed section). Off by default for the settle
+    /// presets: the benchmark is the system LAMMPS runs, which keeps no energy ledger (`true`
+    /// adds ours, ~1.5x the cost); on by default for the blade presets, as users run them.
+    #[arg(long, action = clap::ArgAction::Set)]
+    energy: Option<bool>,
     /// Random seed of the radii and jitter.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -42,9 +46,24 @@ pub struct BenchArgs {
     json: bool,
 }
 
+impl BenchArgs {
+    fn energy_or(&self, default: bool) -> bool {
+        self.energy.unwrap_or(default)
+    }
+}
+
 /// `granular bench`: time the chosen preset and print particle-steps per second.
 pub fn run(args: &BenchArgs) -> Result<(), CliError> {
-    let n = preset_particles(&args.preset)?;
+    if let Some(clumps) = granular::presets::blade_preset_clumps(&args.preset) {
+        return blade(args, clumps);
+    }
+    let n = preset_particles(&args.preset).map_err(|e| {
+        let blades: Vec<&str> = granular::presets::BLADE_PRESETS
+            .iter()
+            .map(|p| p.0)
+            .collect();
+        CliError::Input(format!("{e}, or {}", blades.join(", ")))
+    })?;
     if args.backend != "cpu" && args.backend != "gpu" {
         return Err(CliError::Input(format!(
             "--backend = {} is invalid: expected cpu or gpu",
@@ -57,15 +76,15 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
         ));
     }
     let mut state = settle_bed(n, args.seed)?;
-    state.params.track_energy = args.energy;
+    state.params.track_energy = args.energy_or(false);
     if args.backend == "gpu" {
         return gpu(args, n, state);
     }
     let mut cpu = CpuBackend::new(args.threads)?;
     let t0 = Instant::now();
     cpu.upload(&state)?;
-    if args.settle > 0 {
-        cpu.step(args.settle)?;
+    if settle_steps(args) > 0 {
+        cpu.step(settle_steps(args))?;
     }
     let settle_s = t0.elapsed().as_secs_f64();
     let rebuilds_before = cpu.state().unwrap().contacts.rebuilds;
@@ -109,8 +128,8 @@ fn gpu(args: &BenchArgs, n: usize, mut state: granular_core::state::State) -> Re
     let t0 = Instant::now();
     gpu.upload(&state)?;
     let mut rebuilds_before = 0;
-    if args.settle > 0 {
-        rebuilds_before = gpu.step(args.settle)?.rebuilds;
+    if settle_steps(args) > 0 {
+        rebuilds_before = gpu.step(settle_steps(args))?.rebuilds;
     }
     let settle_s = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
@@ -148,10 +167,10 @@ fn report(
         "steps": args.steps,
         "backend": "cpu",
         "precision": "f64",
-        "energy_tracking": args.energy,
+        "energy_tracking": state.params.track_energy,
         "wall_clock_s": wall_clock_s,
         "particle_steps_per_s": rate,
-        "settle_steps": args.settle,
+        "settle_steps": settle_steps(args),
         "settle_wall_clock_s": settle_s,
         "kinetic_energy_j": state.energy.kinetic(),
         "pile_height_m": height,
@@ -159,6 +178,102 @@ fn report(
         "pair_slots_per_disk": state.contacts.pairs.slots.len() as f64 / state.particles.pebbles.len().max(1) as f64,
         "state_hash": format!("{:016x}", state.state_hash()),
     })
+}
+
+/// The settle presets' untimed steps.
+fn settle_steps(args: &BenchArgs) -> u64 {
+    args.settle.unwrap_or(SETTLE_STEPS)
+}
+
+/// `blade-corn-N`: the bed rained and settled (untimed), the blade put in and the bed settled
+/// round it (untimed), then `--steps` of the cut at 10 mm/s timed, with the ledger on
+/// (`--energy false` turns it off) and particle-steps counted per disk.
+fn blade(args: &BenchArgs, clumps: usize) -> Result<(), CliError> {
+    if args.backend != "cpu" {
+        return Err(CliError::Input(format!(
+            "--backend = {} is invalid for --preset {}: expected cpu (the blade presets run on the CPU backend)",
+            args.backend, args.preset
+        )));
+    }
+    if args.steps == 0 {
+        return Err(CliError::Input(
+            "--steps = 0 is invalid: expected at least 1 timed step".into(),
+        ));
+    }
+    let fill = args.settle.unwrap_or(60_000);
+    let text = granular::presets::blade_corn_scenario(clumps, args.seed, fill.max(1), args.steps);
+    let s = granular::scenario::parse(&args.preset, &text)
+        .map_err(|e| CliError::Input(e.to_string()))?;
+    let mut state =
+        granular::build::build_state(&s).map_err(|(p, e)| CliError::Input(format!("{p}: {e}")))?;
+    state.params.track_energy = args.energy_or(true);
+    let mut cpu = CpuBackend::new(args.threads)?;
+    let t0 = Instant::now();
+    cpu.upload(&state)?;
+    let (fill_steps, fill_ratio) = if fill > 0 {
+        let (n, r) = cycle_to_equilibrium(&mut cpu, 1e-3, 1000, fill)?;
+        (n, r.mean)
+    } else {
+        (0, f64::NAN)
+    };
+    cpu.download(&mut state)?;
+    let removed = granular::run::place_blades(&s, 1, &mut state)
+        .map_err(|e| CliError::Input(e.to_string()))?
+        .unwrap_or(0);
+    cpu.upload(&state)?;
+    let place = granular::presets::place_steps(fill.max(1));
+    let (place_steps, _) = cycle_to_equilibrium(&mut cpu, 1e-3, 1000, place)?;
+    cpu.download(&mut state)?;
+    granular::run::apply_stage_motions(&s, 2, &mut state)
+        .map_err(|e| CliError::Input(e.to_string()))?;
+    cpu.upload(&state)?;
+    let settle_s = t0.elapsed().as_secs_f64();
+    let rebuilds_before = cpu.state().unwrap().contacts.rebuilds;
+    cpu.with_state(|_, p| p.stage_times = Default::default())?;
+    let t1 = Instant::now();
+    cpu.step(args.steps)?;
+    let wall_clock_s = t1.elapsed().as_secs_f64();
+    let stages = cpu.with_state(|_, p| p.stage_times)?;
+    cpu.download(&mut state)?;
+    let disks = state.particles.pebbles.len();
+    let blade = state.walls.body_id("blade")? as usize;
+    let e = &state.energy;
+    let boundary: f64 = e.boundary.iter().map(|w| w[0] + w[1]).sum();
+    let out = serde_json::json!({
+        "code": "granular",
+        "preset": args.preset,
+        "particles": disks,
+        "clumps": state.particles.bodies.len(),
+        "steps": args.steps,
+        "backend": "cpu",
+        "precision": "f64",
+        "threads": cpu.threads(),
+        "energy_tracking": state.params.track_energy,
+        "time_step_s": state.dt,
+        "wall_clock_s": wall_clock_s,
+        "particle_steps_per_s": disks as f64 * args.steps as f64 / wall_clock_s,
+        "settle_steps": fill_steps + place_steps,
+        "fill_steps": fill_steps,
+        "fill_ratio": fill_ratio,
+        "removed_for_the_blade": removed,
+        "settle_wall_clock_s": settle_s,
+        "blade_travel_m": state.walls.bodies[blade].displacement.x,
+        "blade_force_n": [state.walls.bodies[blade].force.x, state.walls.bodies[blade].force.y],
+        "ledger_residual_j": e.residual(),
+        "boundary_work_j": boundary,
+        "coordination_per_disk": coordination_number(&state, None).per_pebble,
+        "rebuilds_in_timed_section": state.contacts.rebuilds - rebuilds_before,
+        "stage_seconds": {
+            "neighbours": stages.neighbours,
+            "forces_and_bodies": stages.forces_and_bodies,
+            "deferred_bodies": stages.deferred_bodies,
+            "walls": stages.walls,
+            "bookkeeping": stages.bookkeeping,
+        },
+        "state_hash": format!("{:016x}", state.state_hash()),
+    });
+    print(args, &out);
+    Ok(())
 }
 
 fn print(args: &BenchArgs, out: &serde_json::Value) {

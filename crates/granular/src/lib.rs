@@ -23,6 +23,7 @@ pub mod build;
 pub mod error;
 pub mod frame;
 pub mod lab;
+pub mod presets;
 pub mod run;
 pub mod samples;
 pub mod scenario;

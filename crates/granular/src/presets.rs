@@ -1,0 +1,118 @@
+//! Benchmark systems of what users run (`granular bench --preset blade-corn-10k`), beside the
+//! core's `settle-*` beds of single disks: a thesis tool case at a size a laptop times in minutes.
+//!
+//! `blade-corn-N`: N two-disk corn clumps of `materials/corn.toml` (Table 4.1's simulated corn:
+//! kn = ks = 420 kN/m per entity, 855 kg/m^3, mu 0.10, corn-steel 14.3 deg, 0.2 m thick, local
+//! damping 0.7, PFC's time step with safety 0.8) rained over a steel box 1.3 m long (the README's
+//! thesis case) at a solid fraction of 0.45 and settled; a vertical blade (alpha 90, H 0.5 m,
+//! 10 mm thick, tip 0.3 m from the left wall, h = 40 % of the bed's height) is then put into the
+//! settled bed (`placed_at`) and cuts at 10 mm/s with the energy ledger on.
+
+use crate::lab::material;
+
+/// The corn of the lab (the same file `granular calibrate` measures).
+const CORN: &str = include_str!("../../../materials/corn.toml");
+
+/// The blade presets and their clump counts.
+pub const BLADE_PRESETS: &[(&str, usize)] = &[("blade-corn-10k", 10_000)];
+
+/// The box length [m].
+const LENGTH: f64 = 1.3;
+/// The rained layer's solid fraction (as the thesis matrix's beds).
+const RAIN_FRACTION: f64 = 0.45;
+/// The settled bed's expected porosity (measured in the lab: 0.158).
+const BED_POROSITY: f64 = 0.16;
+
+/// The clump count of a blade preset, or `None` for another name.
+pub fn blade_preset_clumps(name: &str) -> Option<usize> {
+    BLADE_PRESETS.iter().find(|p| p.0 == name).map(|p| p.1)
+}
+
+/// The scenario of `blade-corn-N` with `clumps` grains: stages "fill" (settle to 1e-3 within
+/// `fill_steps`), "place" (the blade enters; settle to 1e-3 within [`place_steps`]) and "cut"
+/// (`cut_steps` at 10 mm/s).
+pub fn blade_corn_scenario(clumps: usize, seed: u64, fill_steps: u64, cut_steps: u64) -> String {
+    let corn = material::parse("materials/corn.toml", CORN).expect("the shipped corn is valid");
+    let area = clumps as f64 * corn.grain_size().mean_area;
+    let rain_top = 0.003 + area / RAIN_FRACTION / (LENGTH - 0.006);
+    let surface = area / (1.0 - BED_POROSITY) / LENGTH;
+    let depth = 0.4 * surface;
+    let mut t = format!(
+        "[input]\nversion = 1\ntitle = \"blade-corn-{clumps}\"\n\n{}",
+        corn.sections(seed, "")
+    );
+    t += &format!(
+        r#"[[walls]]
+name = "box"
+  [[walls.elements]]
+  type = "box"
+  material = "steel"
+  lo = [0.0, 0.0]
+  hi = [{LENGTH:?}, {:?}]
+
+[[blades]]
+name = "blade"
+material = "steel"
+height = 0.5
+alpha_deg = 90.0
+depth = {depth:?}
+thickness = 0.01
+tip_x = 0.3
+surface_y = {surface:?}
+placed_at = "place"
+
+"#,
+        rain_top + 0.05
+    );
+    t += &corn.rain([[0.003, 0.003], [LENGTH - 0.003, rain_top]], clumps, None);
+    t += &format!(
+        r#"[[stages]]
+name = "fill"
+type = "settle"
+ratio = 1e-3
+check_every = 1000
+max_steps = {fill_steps}
+
+[[stages]]
+name = "place"
+type = "settle"
+ratio = 1e-3
+check_every = 1000
+max_steps = {place}
+
+[[stages]]
+name = "cut"
+type = "run"
+steps = {cut_steps}
+  [[stages.motion]]
+  wall = "blade"
+  velocity = [0.01, 0.0, 0.0]
+"#,
+        place = place_steps(fill_steps)
+    );
+    t
+}
+
+/// The most steps the bed settles for round the blade once it entered: 10,000, or the fill's
+/// limit when that is smaller (a short benchmark).
+pub fn place_steps(fill_steps: u64) -> u64 {
+    fill_steps.min(10_000)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The preset is a valid scenario whose bed holds the clumps asked for (two disks each) and
+    /// whose blade waits above the rain until the place stage.
+    #[test]
+    fn the_blade_preset_is_a_valid_scenario_of_its_size() {
+        let text = blade_corn_scenario(300, 1, 1000, 100);
+        let s = crate::scenario::parse("blade-corn.toml", &text).unwrap();
+        let state = crate::build::build_state(&s).unwrap();
+        assert_eq!(state.particles.bodies.len(), 300);
+        assert_eq!(state.particles.pebbles.len(), 600);
+        assert_eq!(s.blades[0].placed_at.as_deref(), Some("place"));
+        assert!(state.params.track_energy);
+    }
+}
