@@ -315,16 +315,11 @@ fn rain_fill_keeps_clear_of_walls_and_grains() {
     }
 }
 
-/// A raked blade (alpha 45 deg) standing in a rain region: the grains start outside its outline
-/// (none inside the plate), the region's count is the free area's (the plate taken off), and the
-/// wedge under the blade's back is rained at the region's solid fraction (rain regions used to
-/// avoid the blade's bounding box, which left that wedge empty). What the rain cannot do is
-/// fill it once the grains settle: nothing falls in under an overhang (measured on this case,
-/// settled to 1e-3: porosity 0.90 under the back against 0.19 ahead of the blade), which only a
-/// tool placed into a settled bed avoids (docs/scenarios.md).
-#[test]
-fn rain_fills_around_a_raked_blade_and_under_its_back() {
-    let text = r#"
+/// A 45 deg blade (H 0.2 m, 10 mm thick, h 80 mm, tip at 0.2 m) in a 0.3 m box, rained over the
+/// whole box at a solid fraction of 0.4, with `blade` added to the blade's keys and the `stages`.
+fn raked_blade_scenario(blade: &str, stages: &str) -> String {
+    format!(
+        r#"
 [input]
 version = 1
 [simulation]
@@ -358,18 +353,29 @@ depth = 0.08
 thickness = 0.01
 tip_x = 0.2
 surface_y = 0.14
-[[particles]]
+{blade}[[particles]]
 material = "grain"
 region = [[0.002, 0.002], [0.298, 0.25]]
 solid_fraction = 0.4
-radius = { min = 2.5e-3, max = 3.5e-3 }
-[[stages]]
-name = "fill"
-type = "settle"
-ratio = 1e-3
-max_steps = 1000
-"#;
-    let scenario = granular::scenario::parse("raked.toml", text).expect("a valid scenario");
+radius = {{ min = 2.5e-3, max = 3.5e-3 }}
+{stages}"#
+    )
+}
+
+/// A raked blade (alpha 45 deg) standing in a rain region: the grains start outside its outline
+/// (none inside the plate), the region's count is the free area's (the plate taken off), and the
+/// wedge under the blade's back is rained at the region's solid fraction (rain regions used to
+/// avoid the blade's bounding box, which left that wedge empty). What the rain cannot do is
+/// fill it once the grains settle: nothing falls in under an overhang (measured on this case,
+/// settled to 1e-3: porosity 0.90 under the back against 0.19 ahead of the blade), which only a
+/// tool placed into a settled bed avoids (docs/scenarios.md).
+#[test]
+fn rain_fills_around_a_raked_blade_and_under_its_back() {
+    let text = raked_blade_scenario(
+        "",
+        "[[stages]]\nname = \"fill\"\ntype = \"settle\"\nratio = 1e-3\nmax_steps = 1000\n",
+    );
+    let scenario = granular::scenario::parse("raked.toml", &text).expect("a valid scenario");
     let blade = &scenario.blades[0];
     let outline = granular::scenario::blade_outline(blade);
     let state = granular::build::build_state(&scenario).expect("built");
@@ -421,47 +427,9 @@ max_steps = 1000
 /// exactly those that overlapped the outline.
 #[test]
 fn a_blade_placed_into_the_settled_bed_has_grain_under_its_back() {
-    let text = r#"
-[input]
-version = 1
-[simulation]
-time_step = 2e-5
-seed = 3
-thickness = 0.2
-local_damping = 0.7
-[[materials]]
-name = "grain"
-density = 855.0
-kn = 4.2e5
-ks = 4.2e5
-friction = 0.3
-[[materials]]
-name = "steel"
-rigid = true
-friction = 0.2
-[[walls]]
-name = "box"
-  [[walls.elements]]
-  type = "box"
-  material = "steel"
-  lo = [0.0, 0.0]
-  hi = [0.3, 0.3]
-[[blades]]
-name = "blade"
-material = "steel"
-height = 0.2
-alpha_deg = 45.0
-depth = 0.08
-thickness = 0.01
-tip_x = 0.2
-surface_y = 0.14
-placed_at = "place"
-[[particles]]
-material = "grain"
-region = [[0.002, 0.002], [0.298, 0.25]]
-solid_fraction = 0.4
-radius = { min = 2.5e-3, max = 3.5e-3 }
-[[stages]]
+    let text = raked_blade_scenario(
+        "placed_at = \"place\"\n",
+        r#"[[stages]]
 name = "fill"
 type = "settle"
 ratio = 1e-3
@@ -473,11 +441,11 @@ type = "settle"
 ratio = 1e-3
 check_every = 500
 max_steps = 20000
-"#;
-    let scenario = granular::scenario::parse("placed.toml", text).expect("a valid scenario");
+"#,
+    );
+    let scenario = granular::scenario::parse("placed.toml", &text).expect("a valid scenario");
     let outline = granular::scenario::blade_outline(&scenario.blades[0]);
-    let mut run =
-        granular::run::Run::new(scenario, text.into(), "placed.toml", "cpu", 1, "f64").unwrap();
+    let mut run = granular::run::Run::new(scenario, text, "placed.toml", "cpu", 1, "f64").unwrap();
     // While the bed settles the blade waits above it, touching nothing.
     let waiting = run.state().walls.bodies[1].pos;
     let lowest_waiting = run

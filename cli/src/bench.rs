@@ -87,25 +87,47 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
         cpu.step(settle_steps(args))?;
     }
     let settle_s = t0.elapsed().as_secs_f64();
+    let timed = timed_steps(&mut cpu, args.steps, &mut state)?;
+    let mut out = report(args, n, &state, timed.wall_clock_s, settle_s);
+    out["threads"] = cpu.threads().into();
+    out["rebuilds_in_timed_section"] = timed.rebuilds.into();
+    out["stage_seconds"] = timed.stage_seconds;
+    print(args, &out);
+    Ok(())
+}
+
+/// What the timed section of a CPU benchmark measured.
+struct Timed {
+    wall_clock_s: f64,
+    rebuilds: u64,
+    stage_seconds: serde_json::Value,
+}
+
+/// Times `steps` on the uploaded backend with the pipeline's stage clocks reset, then downloads
+/// the state.
+fn timed_steps(
+    cpu: &mut CpuBackend,
+    steps: u64,
+    state: &mut granular_core::state::State,
+) -> Result<Timed, CliError> {
     let rebuilds_before = cpu.state().unwrap().contacts.rebuilds;
     cpu.with_state(|_, p| p.stage_times = Default::default())?;
     let t1 = Instant::now();
-    cpu.step(args.steps)?;
+    cpu.step(steps)?;
     let wall_clock_s = t1.elapsed().as_secs_f64();
     let stages = cpu.with_state(|_, p| p.stage_times)?;
-    cpu.download(&mut state)?;
-    let mut out = report(args, n, &state, wall_clock_s, settle_s);
-    out["threads"] = cpu.threads().into();
-    out["rebuilds_in_timed_section"] = (state.contacts.rebuilds - rebuilds_before).into();
-    out["stage_seconds"] = serde_json::json!({
-        "neighbours": stages.neighbours,
-        "forces_and_bodies": stages.forces_and_bodies,
-        "deferred_bodies": stages.deferred_bodies,
-        "walls": stages.walls,
-        "bookkeeping": stages.bookkeeping,
-    });
-    print(args, &out);
-    Ok(())
+    cpu.download(state)?;
+    Ok(Timed {
+        wall_clock_s,
+        rebuilds: state.contacts.rebuilds - rebuilds_before,
+        stage_seconds: serde_json::json!({
+            "neighbours": stages.neighbours,
+            "forces_and_bodies": stages.forces_and_bodies,
+            "deferred_bodies": stages.deferred_bodies,
+            "walls": stages.walls,
+            "bookkeeping": stages.bookkeeping,
+        }),
+    })
 }
 
 /// The same benchmark on the GPU backend; the timed section ends with a read of the tool loads,
@@ -228,13 +250,8 @@ fn blade(args: &BenchArgs, clumps: usize) -> Result<(), CliError> {
         .map_err(|e| CliError::Input(e.to_string()))?;
     cpu.upload(&state)?;
     let settle_s = t0.elapsed().as_secs_f64();
-    let rebuilds_before = cpu.state().unwrap().contacts.rebuilds;
-    cpu.with_state(|_, p| p.stage_times = Default::default())?;
-    let t1 = Instant::now();
-    cpu.step(args.steps)?;
-    let wall_clock_s = t1.elapsed().as_secs_f64();
-    let stages = cpu.with_state(|_, p| p.stage_times)?;
-    cpu.download(&mut state)?;
+    let timed = timed_steps(&mut cpu, args.steps, &mut state)?;
+    let wall_clock_s = timed.wall_clock_s;
     let disks = state.particles.pebbles.len();
     let blade = state.walls.body_id("blade")? as usize;
     let e = &state.energy;
@@ -262,14 +279,8 @@ fn blade(args: &BenchArgs, clumps: usize) -> Result<(), CliError> {
         "ledger_residual_j": e.residual(),
         "boundary_work_j": boundary,
         "coordination_per_disk": coordination_number(&state, None).per_pebble,
-        "rebuilds_in_timed_section": state.contacts.rebuilds - rebuilds_before,
-        "stage_seconds": {
-            "neighbours": stages.neighbours,
-            "forces_and_bodies": stages.forces_and_bodies,
-            "deferred_bodies": stages.deferred_bodies,
-            "walls": stages.walls,
-            "bookkeeping": stages.bookkeeping,
-        },
+        "rebuilds_in_timed_section": timed.rebuilds,
+        "stage_seconds": timed.stage_seconds,
         "state_hash": format!("{:016x}", state.state_hash()),
     });
     print(args, &out);
