@@ -65,30 +65,15 @@ placed_at = "place"
         rain_top + 0.05
     );
     t += &corn.rain([[0.003, 0.003], [LENGTH - 0.003, rain_top]], clumps, None);
+    let settle = |name: &str, max_steps: u64| {
+        format!(
+            "[[stages]]\nname = \"{name}\"\ntype = \"settle\"\nratio = 1e-3\ncheck_every = 1000\nmax_steps = {max_steps}\n\n"
+        )
+    };
+    t += &settle("fill", fill_steps);
+    t += &settle("place", place_steps(fill_steps));
     t += &format!(
-        r#"[[stages]]
-name = "fill"
-type = "settle"
-ratio = 1e-3
-check_every = 1000
-max_steps = {fill_steps}
-
-[[stages]]
-name = "place"
-type = "settle"
-ratio = 1e-3
-check_every = 1000
-max_steps = {place}
-
-[[stages]]
-name = "cut"
-type = "run"
-steps = {cut_steps}
-  [[stages.motion]]
-  wall = "blade"
-  velocity = [0.01, 0.0, 0.0]
-"#,
-        place = place_steps(fill_steps)
+        "[[stages]]\nname = \"cut\"\ntype = \"run\"\nsteps = {cut_steps}\n  [[stages.motion]]\n  wall = \"blade\"\n  velocity = [0.01, 0.0, 0.0]\n"
     );
     t
 }

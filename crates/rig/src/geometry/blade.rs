@@ -10,7 +10,7 @@
 
 use super::{check_x_only, parts_of, Tool};
 use crate::error::{finite, positive, Result, RigError};
-use granular_core::math::{cross, Real, Vec2};
+use granular_core::math::{cross, polygon_area, Real, Vec2};
 use granular_core::wall::{DofMode, VelocityProfile, WallMotion, WallSet};
 
 /// Parameters of a blade.
@@ -160,8 +160,7 @@ impl BladeGeometry {
 
     /// Area of the blade's cross-section (H x t) [m^2].
     pub fn section_area(&self) -> Real {
-        let c = &self.corners;
-        0.5 * (cross(c[0], c[1]) + cross(c[1], c[2]) + cross(c[2], c[3]) + cross(c[3], c[0]))
+        polygon_area(&self.corners)
     }
 }
 
