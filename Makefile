@@ -1,6 +1,6 @@
 # The two commands of the README: `make demo` runs a real scenario end to end, `make test` runs
 # the whole test suite. Both install what they need first (scripts/setup.sh).
-.PHONY: setup demo test verify bench fmt
+.PHONY: setup demo test verify bench fmt python
 
 setup:
 	@scripts/setup.sh
@@ -10,10 +10,18 @@ demo: setup
 
 # The tests: built in the release profile (shared with `make demo`), run by cargo-nextest (test
 # binaries side by side, each test in its own process, the slowest first: .config/nextest.toml),
-# then the doc examples. The slowest tests are listed in docs/testing.md.
+# then the doc examples, then the Python package's tests against its wheel (python/tests). The
+# slowest tests are listed in docs/testing.md.
 test: setup
 	cargo nextest run --workspace --release --no-fail-fast
 	cargo test --workspace --doc --release
+	scripts/python-test.sh
+
+# The Python package built and installed into .venv/ (`.venv/bin/python -c "import granular"`).
+python: setup
+	rm -rf target/wheels
+	.venv/bin/maturin build --release --quiet --auditwheel skip -m python/Cargo.toml --out target/wheels
+	.venv/bin/pip install --quiet --force-reinstall --no-deps target/wheels/granular-*.whl
 
 # The long verifications, not in CI: the GPU runs every verification case at full size, the
 # 1,000- and 10,000-disk CPU/GPU agreement runs, and `check` on all 120 thesis cases.

@@ -25,12 +25,14 @@ if ! cargo nextest --version >/dev/null 2>&1; then
   cargo install --locked --quiet cargo-nextest
 fi
 
-# Python tools the end-to-end tests read the results with: h5py (HDF5) and vtk (VTK XML reader).
-# A virtual environment in .venv/ (git-ignored); nothing is installed when it is complete.
+# Python tools the end-to-end tests read the results with (h5py, vtk), and those that build and
+# test the Python package (maturin, pytest, dask.distributed). A virtual environment in .venv/
+# (git-ignored); nothing is installed when it is complete.
 root="$(cd "$(dirname "$0")/.." && pwd)"
 venv="$root/.venv"
-if ! "$venv/bin/python" -c "import h5py, vtkmodules.vtkIOXML" >/dev/null 2>&1; then
-  echo "setup: creating $venv with h5py and vtk" >&2
+if ! "$venv/bin/python" -c "import h5py, vtkmodules.vtkIOXML, pytest, dask.distributed" >/dev/null 2>&1 \
+  || [ ! -x "$venv/bin/maturin" ]; then
+  echo "setup: creating $venv with tests/python/requirements.txt" >&2
   python3 -m venv "$venv"
   "$venv/bin/python" -m pip install -q --disable-pip-version-check -r "$root/tests/python/requirements.txt"
 fi

@@ -39,30 +39,30 @@ pub struct CheckArgs {
 #[derive(clap::Args)]
 pub struct RunArgs {
     /// Scenario file (TOML).
-    file: PathBuf,
+    pub file: PathBuf,
     /// Output directory (default: output.dir of the scenario, else runs/<scenario name>).
     #[arg(long)]
-    out: Option<PathBuf>,
+    pub out: Option<PathBuf>,
     /// Worker threads (default: simulation.threads; 0: one per core; at most 1024).
     #[arg(long, value_parser = threads_parser())]
-    threads: Option<usize>,
+    pub threads: Option<usize>,
     /// Backend: cpu or gpu (default: simulation.backend).
     #[arg(long)]
-    backend: Option<String>,
+    pub backend: Option<String>,
     /// GPU precision: f32 or f64 (default: simulation.precision; checked on the CPU backend
     /// too, which always runs f64).
     #[arg(long, value_parser = ["f32", "f64"])]
-    precision: Option<String>,
+    pub precision: Option<String>,
     /// No progress bar.
     #[arg(long)]
-    quiet: bool,
+    pub quiet: bool,
     /// Overwrite a directory that already holds a run.
     #[arg(long)]
-    force: bool,
+    pub force: bool,
     /// Override a key of the scenario, checked like the file's own (repeatable); the run's
     /// scenario.toml records the result.
     #[arg(long = "set", value_name = "KEY=VALUE")]
-    set: Vec<String>,
+    pub set: Vec<String>,
 }
 
 /// Arguments of `granular resume`.
@@ -282,6 +282,7 @@ struct Session {
 /// the checkpoints (with series.csv beside them).
 struct Writer<'a> {
     sess: &'a Session,
+    interrupted: &'a dyn Fn() -> bool,
     pb: indicatif::ProgressBar,
     bar_stage: usize,
     rate_t: Instant,
@@ -362,7 +363,7 @@ impl Observer for Writer<'_> {
     }
 
     fn stop(&self) -> bool {
-        INTERRUPTED.load(Ordering::SeqCst)
+        (self.interrupted)()
     }
 }
 
@@ -513,10 +514,15 @@ fn install_ctrlc() {
     });
 }
 
-fn execute(sess: &Session, mut run: Run) -> Result<(), CliError> {
-    install_ctrlc();
+/// Whether Ctrl-C (or SIGTERM, SIGHUP) was pressed since the handler was installed.
+fn ctrl_c() -> bool {
+    INTERRUPTED.load(Ordering::SeqCst)
+}
+
+fn execute(sess: &Session, mut run: Run, interrupted: &dyn Fn() -> bool) -> Result<(), CliError> {
     let mut writer = Writer {
         sess,
+        interrupted,
         pb: progress_bar(sess.quiet),
         bar_stage: usize::MAX,
         rate_t: Instant::now(),
@@ -535,8 +541,17 @@ fn execute(sess: &Session, mut run: Run) -> Result<(), CliError> {
     finish(sess, &mut run)
 }
 
-/// `granular run FILE`.
+/// `granular run FILE`: Ctrl-C checkpoints and stops the run.
 pub fn run(args: &RunArgs) -> Result<(), CliError> {
+    install_ctrlc();
+    run_until(args, &ctrl_c).map(|_| ())
+}
+
+/// `granular run FILE` for a caller with its own interruption (the Python package checks its
+/// signals): `interrupted` is asked after every chunk of steps; when it says yes the run
+/// writes its checkpoint and stops with an error naming `granular resume`. Returns the run
+/// directory.
+pub fn run_until(args: &RunArgs, interrupted: &dyn Fn() -> bool) -> Result<PathBuf, CliError> {
     let (s, text) = load_scenario_with(&args.file, &args.set)?;
     let file = args.file.display().to_string();
     match &args.backend {
@@ -601,7 +616,8 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
     }
     // A checkpoint at step 0: a run killed before its first periodic checkpoint can resume.
     write_checkpoint(&sess.dir, run.state(), run.progress())?;
-    execute(&sess, run)
+    execute(&sess, run, interrupted)?;
+    Ok(sess.dir)
 }
 
 /// Whether `dir` exists and holds any entry but a run's lock.
@@ -688,7 +704,8 @@ pub fn resume(args: &ResumeArgs) -> Result<(), CliError> {
         dir: args.dir.clone(),
         quiet: args.quiet,
     };
-    execute(&sess, run)
+    install_ctrlc();
+    execute(&sess, run, &ctrl_c)
 }
 
 #[cfg(test)]

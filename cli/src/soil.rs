@@ -6,9 +6,9 @@
 //! characteristics, dynamic; `optimum-rake`, `chart`, `slip-lines`.
 
 use crate::plot::{line_plot, palette, PlotError, Series};
+use granular::soil::{predict, Model, Prediction, ALPHA_MAX_DEG};
 use soil_mech::{
-    bohatier_nouguier, characteristics_with, coulomb_with_inertia, dimensionless_force,
-    optimum_rake_angle, perumpral_with_inertia, BladeForce, CharOptions, Method, SoilError,
+    characteristics_with, dimensionless_force, optimum_rake_angle, CharOptions, Method, SoilError,
     SoilParams,
 };
 use std::io::Write;
@@ -168,20 +168,10 @@ fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> SoilCliError + '_ {
     }
 }
 
-fn force_json(
-    f: &BladeForce,
-    extra: serde_json::Map<String, serde_json::Value>,
-) -> serde_json::Value {
-    let mut v = serde_json::to_value(f).unwrap_or(serde_json::Value::Null);
-    if let serde_json::Value::Object(m) = &mut v {
-        m.extend(extra);
-    }
-    v
-}
-
-fn print_force(f: &BladeForce, json: bool, extra: serde_json::Map<String, serde_json::Value>) {
+fn print_force(got: &Prediction, json: bool) {
+    let f = &got.force;
     if json {
-        println!("{}", force_json(f, extra));
+        println!("{}", got.to_json());
     } else {
         println!("method: {}", f.method);
         println!("Fx = {:.6} N, Fy = {:.6} N, F = {:.6} N", f.fx, f.fy, f.f);
@@ -196,7 +186,7 @@ fn print_force(f: &BladeForce, json: bool, extra: serde_json::Map<String, serde_
             "application height = {:.6} m above the tip",
             f.application_height
         );
-        for (k, v) in extra {
+        for (k, v) in &got.extra {
             println!("{k} = {v}");
         }
     }
@@ -233,6 +223,19 @@ impl SoilCmd {
             | SoilCmd::SlipLines { p, .. } => p,
         }
     }
+
+    /// The force model of the sub-command, if it is one.
+    fn model(&self) -> Option<Model> {
+        Some(match self {
+            SoilCmd::Rankine(_) => Model::Rankine,
+            SoilCmd::Coulomb(_) => Model::Coulomb,
+            SoilCmd::Perumpral(_) => Model::Perumpral,
+            SoilCmd::Logspiral(_) => Model::Logspiral,
+            SoilCmd::Characteristics(_) => Model::Characteristics,
+            SoilCmd::Dynamic(_) => Model::Dynamic,
+            _ => return None,
+        })
+    }
 }
 
 /// The rake angle without --alpha [deg]: a vertical blade.
@@ -241,73 +244,27 @@ const DEFAULT_ALPHA_DEG: f64 = 90.0;
 /// The immersed depth without --depth [m].
 const DEFAULT_DEPTH_M: f64 = 0.2;
 
-/// The widest rake angle any method takes [deg]; each method checks its own range again.
-const ALPHA_MAX_DEG: f64 = 180.0;
-
 /// Run `granular soil ...`.
 pub fn run(args: &SoilArgs) -> Result<(), SoilCliError> {
-    use serde_json::{json, Map};
+    use serde_json::json;
     // Every value is checked before anything is computed, also those a sweep (chart,
     // optimum-rake) replaces, so that `--alpha 0` or `--phi=NaN` is an error, not 30 s of work.
     args.cmd.param_args().params().validate(ALPHA_MAX_DEG)?;
     match &args.cmd {
-        SoilCmd::Rankine(a) => print_force(&soil_mech::rankine(&a.params())?, a.json, Map::new()),
-        SoilCmd::Coulomb(a) => {
-            let s = soil_mech::coulomb(&a.params())?;
-            print_force(&s.force, a.json, Map::new())
-        }
-        SoilCmd::Perumpral(a) => {
-            let s = perumpral_with_inertia(&a.params())?;
-            let mut m = Map::new();
-            m.insert("inertial_force".into(), json!(s.inertial_force));
-            print_force(&s.force, a.json, m)
-        }
-        SoilCmd::Logspiral(a) => {
-            let s = soil_mech::logspiral(&a.params())?;
-            let mut m = Map::new();
-            m.insert("spiral_centre".into(), json!(s.centre));
-            m.insert("r0".into(), json!(s.r0));
-            m.insert("theta1_deg".into(), json!(s.theta1.to_degrees()));
-            m.insert("plane_limit".into(), json!(s.plane_limit));
-            // The degenerate minimum was printed as any other (issue 17).
-            if s.plane_limit {
-                eprintln!(
-                    "note: the log-spiral degenerated to a plane at alpha = {} deg (sweep {:.3} deg, \
-                     radius {:.0} m): the force is the method's plane-rupture limit, not a \
-                     spiral; the spiral applies to steeper blades",
-                    a.params().alpha_deg,
-                    s.theta1.to_degrees(),
-                    s.r0
-                );
+        SoilCmd::Rankine(a)
+        | SoilCmd::Coulomb(a)
+        | SoilCmd::Perumpral(a)
+        | SoilCmd::Logspiral(a)
+        | SoilCmd::Characteristics(a)
+        | SoilCmd::Dynamic(a) => {
+            let got = predict(
+                args.cmd.model().expect("a force model's command"),
+                &a.params(),
+            )?;
+            if let Some(note) = &got.note {
+                eprintln!("note: {note}");
             }
-            print_force(&s.force, a.json, m)
-        }
-        SoilCmd::Characteristics(a) => {
-            let s = characteristics_with(&a.params(), &CharOptions::default())?;
-            let mut m = Map::new();
-            m.insert("regime".into(), json!(s.regime));
-            m.insert("theta_blade_deg".into(), json!(s.theta_blade_deg));
-            m.insert("aux_surcharge".into(), json!(s.aux_surcharge));
-            print_force(&s.force, a.json, m)
-        }
-        SoilCmd::Dynamic(a) => {
-            let p = a.params();
-            let s = coulomb_with_inertia(&p)?;
-            let mut m = Map::new();
-            m.insert("inertial_force".into(), json!(s.inertial_force));
-            if (p.alpha_deg - 90.0).abs() < 1e-9
-                && p.cohesion == 0.0
-                && p.adhesion == 0.0
-                && p.surcharge == 0.0
-            {
-                let bn = bohatier_nouguier(&p)?;
-                m.insert("bn_static".into(), json!(bn.static_part));
-                m.insert("bn_dynamic".into(), json!(bn.dynamic_part));
-                m.insert("bn_total".into(), json!(bn.total));
-                m.insert("eps".into(), json!(bn.eps));
-                m.insert("regime".into(), json!(format!("{:?}", bn.regime)));
-            }
-            print_force(&s.force, a.json, m)
+            print_force(&got, a.json)
         }
         SoilCmd::OptimumRake { p, method: name } => {
             // The sweep finds the angle: a given one was listed and silently unused (issue 17).

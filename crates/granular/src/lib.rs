@@ -28,6 +28,7 @@ pub mod run;
 pub mod samples;
 pub mod scenario;
 pub mod series;
+pub mod soil;
 pub mod stepper;
 
 pub use error::Error;

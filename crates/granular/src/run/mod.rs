@@ -140,6 +140,10 @@ pub trait Observer {
     fn stop(&self) -> bool {
         false
     }
+    /// Whether to pause when a stage (not the last) ends, before the next one starts.
+    fn pause_at_stage_end(&self) -> bool {
+        false
+    }
 }
 
 /// An observer that does nothing.
@@ -156,6 +160,9 @@ pub enum Advance {
     Stopped,
     /// The step asked for was reached.
     Paused,
+    /// A stage ended and the observer asked to pause there ([`Observer::pause_at_stage_end`]);
+    /// the next advance starts the next stage.
+    StageEnded,
 }
 
 /// A run of a scenario on a backend.
@@ -281,6 +288,15 @@ impl Run {
         }
     }
 
+    /// The current state, to change between advances (a body removed, gravity or a wall's
+    /// velocity set): the GPU backend uploads the change before its next step.
+    pub fn state_mut(&mut self) -> &mut State {
+        if self.pending.is_some() {
+            return self.pending.as_mut().expect("pending");
+        }
+        self.stepper.state_mut().expect("uploaded")
+    }
+
     /// What an observer sees now.
     pub fn view(&self) -> View<'_> {
         View {
@@ -348,7 +364,6 @@ impl Run {
         let cpu = &self.stepper;
         let particles = state.particles.bodies.len();
         let steps = state.step;
-        let e = &state.energy;
         serde_json::json!({
             "scenario": s.input.title,
             "scenario_version": s.input.version,
@@ -367,17 +382,7 @@ impl Run {
             "rows": p.rows.len(),
             "frames": p.frames.len(),
             "stages": p.stages,
-            "energy": {
-                "boundary": e.boundary_total(),
-                "body": e.body,
-                "strain": e.strain(),
-                "kinetic": e.kinetic(),
-                "friction": e.friction(),
-                "friction_particle_wall": e.friction_particle_wall,
-                "damping": e.damping(),
-                "removed": e.removed,
-                "residual": e.residual(),
-            },
+            "energy": energy_json(&state.energy),
             "constant_depth": s.constant_depth.as_ref().map(|cd| serde_json::json!({
                 "level_m": cd.rule(s).level,
                 "every": cd.every,
@@ -396,6 +401,21 @@ impl Run {
             })).collect::<Vec<_>>(),
         })
     }
+}
+
+/// The energy ledger's totals as summary.json gives them [J].
+pub fn energy_json(e: &granular_core::energy::EnergyLedger) -> serde_json::Value {
+    serde_json::json!({
+        "boundary": e.boundary_total(),
+        "body": e.body,
+        "strain": e.strain(),
+        "kinetic": e.kinetic(),
+        "friction": e.friction(),
+        "friction_particle_wall": e.friction_particle_wall,
+        "damping": e.damping(),
+        "removed": e.removed,
+        "residual": e.residual(),
+    })
 }
 
 /// The stage loop.
@@ -470,6 +490,10 @@ fn drive(
                 obs.stage_finished(view!());
                 p.stage += 1;
                 p.stage_started = false;
+                if obs.pause_at_stage_end() && p.stage < s.stages.len() {
+                    p.wall_clock_s = clock0 + started.elapsed().as_secs_f64();
+                    return Ok(Advance::StageEnded);
+                }
                 continue;
             }
             StageState::Steps(n) => n,

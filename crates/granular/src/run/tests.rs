@@ -215,3 +215,35 @@ fn a_checkpoint_of_the_previous_format_is_refused_by_name() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Pauses at every stage end.
+struct StageByStage;
+
+impl Observer for StageByStage {
+    fn pause_at_stage_end(&self) -> bool {
+        true
+    }
+}
+
+/// A run paused at each stage's end stops exactly where the stage log says the stage ended,
+/// before the next stage starts, and continues to the straight run's state bit for bit.
+#[test]
+fn a_run_paused_at_each_stage_end_is_the_straight_run() {
+    let text = tiny_push();
+    let mut straight = new_run(&text);
+    straight.advance(&mut Quiet, None).unwrap();
+    let mut staged = new_run(&text);
+    assert_eq!(
+        staged.advance(&mut StageByStage, None).unwrap(),
+        Advance::StageEnded
+    );
+    let p = staged.progress();
+    assert_eq!((p.stage, p.stage_started, p.stages.len()), (1, false, 1));
+    assert_eq!(staged.state().step, p.stages[0].end_step);
+    // The last stage's end is the run's end, not a pause.
+    assert_eq!(
+        staged.advance(&mut StageByStage, None).unwrap(),
+        Advance::Finished
+    );
+    assert_eq!(staged.state().state_hash(), straight.state().state_hash());
+}

@@ -1,0 +1,109 @@
+"""What the package shares with the CLI: the error texts, the run directory, the soil numbers;
+reading a run back; sweeps on Dask."""
+
+import json
+import os
+import pathlib
+
+import numpy as np
+import pytest
+
+import granular
+from conftest import ROOT, TINY_PUSH, cli
+
+BAD = sorted((ROOT / "tests" / "bad").glob("*.toml"))
+
+
+@pytest.mark.parametrize("path", BAD[:12], ids=lambda p: p.stem)
+def test_a_bad_scenario_raises_the_cli_s_located_message(path, granular_bin):
+    code, _, err = cli(granular_bin, "check", path, "--no-timing")
+    assert code == 2
+    with pytest.raises(granular.InputError) as e:
+        granular.load(path).build()
+    # The CLI prints "error: " and the message; the exception carries the same text.
+    assert str(e.value) in err, (str(e.value), err)
+    assert str(e.value).startswith(str(path))
+
+
+def test_a_scenario_from_text_is_located_in_its_name():
+    text = TINY_PUSH.read_text().replace("kn = 9.0e5", "kn = -9.0e5")
+    with pytest.raises(granular.InputError, match=r"^mine\.toml:\d+:\d+: .*kn"):
+        granular.loads(text, name="mine.toml")
+    over = granular.loads(TINY_PUSH.read_text(), overrides=["simulation.seed=8"])
+    assert "seed = 8" in over.text
+
+
+def test_run_writes_what_granular_run_writes(tmp_path, granular_bin):
+    summary = granular.run(TINY_PUSH, out=tmp_path / "py", overrides={"simulation.seed": 3})
+    code, _, err = cli(granular_bin, "run", TINY_PUSH, "--out", tmp_path / "cli", "--quiet",
+                       "--set", "simulation.seed=3")
+    assert code == 0, err
+    files = lambda d: sorted(str(p.relative_to(d)) for p in pathlib.Path(d).rglob("*") if p.is_file())
+    assert files(tmp_path / "py") == files(tmp_path / "cli")
+    cli_summary = json.loads((tmp_path / "cli" / "summary.json").read_text())
+    assert summary["state_hash"] == cli_summary["state_hash"]
+    assert summary["run_dir"] == str(tmp_path / "py")
+    assert (tmp_path / "py" / "series.csv").read_text() == (tmp_path / "cli" / "series.csv").read_text()
+    with pytest.raises(granular.InputError, match="already holds a run"):
+        granular.run(TINY_PUSH, out=tmp_path / "py")
+
+
+def test_read_run_gives_the_series_and_frames(tmp_path):
+    granular.run(TINY_PUSH, out=tmp_path / "r")
+    r = granular.read_run(tmp_path / "r")
+    assert r.summary["complete"] is True
+    n = r.summary["rows"]
+    assert all(len(r.series[c]) == n for c in r.columns)
+    assert r.columns[:3] == ["time", "step", "stage"]
+    assert np.all(np.diff(r.series["time"]) > 0)
+    # The blade's x displacement in the series is its prescribed motion, 0.2 m/s in the push.
+    push = r.series["stage"] == 1
+    dx = np.diff(r.series["blade.dx"][push]) / np.diff(r.series["time"][push])
+    np.testing.assert_allclose(dx, 0.2, rtol=1e-9)
+    assert len(r.frames) == r.summary["frames"]
+    last = r.frames[-1]
+    assert last["step"] == r.summary["steps"]
+    assert last["position"].shape == (r.summary["pebbles"], 2)
+    with pytest.raises(granular.InputError, match="holds no complete run"):
+        granular.read_run(tmp_path)
+
+
+@pytest.mark.parametrize("model", granular.soil.MODELS)
+def test_soil_models_give_the_cli_s_numbers(model, granular_bin):
+    delta = 0 if model == "rankine" else 15  # Rankine's wall is smooth
+    code, out, err = cli(granular_bin, "soil", model, "--phi", 30, "--delta", delta, "--depth",
+                         0.1, "--velocity", 0.5, "--json")
+    assert code == 0, err
+    want = json.loads(out)
+    got = getattr(granular.soil, model)(phi_deg=30, delta_deg=delta, depth=0.1, velocity=0.5)
+    assert got == want
+
+
+def test_rankine_is_the_passive_earth_pressure():
+    # Kp = (1 + sin phi) / (1 - sin phi) = 3 at phi = 30 deg; F = Kp gamma h^2 B / 2.
+    got = granular.soil.rankine(phi_deg=30, delta_deg=0, depth=0.1, width=0.2, density=1000)
+    assert got["Kp"] == pytest.approx(3.0, rel=1e-12)
+    assert got["Fx"] == pytest.approx(0.5 * 3.0 * 1000 * 9.81 * 0.1**2 * 0.2, rel=1e-12)
+    with pytest.raises(granular.InputError, match="phi"):
+        granular.soil.coulomb(phi_deg=95)
+    with pytest.raises(granular.InputError, match="depht is not a parameter"):
+        granular.soil.coulomb(depht=0.1)
+    with pytest.raises(granular.InputError, match="density = 'heavy' is invalid"):
+        granular.soil.coulomb(density="heavy")
+
+
+def test_a_sweep_runs_each_case_once_on_dask(tmp_path):
+    cases = [{"simulation.seed": 1}, {"simulation.seed": 2}, {"simulation.time_step": -1.0}]
+    out = tmp_path / "sweep"
+    got = granular.sweep(TINY_PUSH, cases, out=out, retries=1)
+    assert [r["status"] for r in got] == ["ran", "ran", "failed"]
+    assert "time_step" in got[2]["error"]
+    assert sorted(os.listdir(out)) == ["case-000", "case-001"]  # no temporaries left
+    # Each case is the run its overrides make: the same state as a run of its own.
+    alone = granular.run(TINY_PUSH, out=tmp_path / "alone", overrides={"simulation.seed": 2})
+    assert got[1]["summary"]["state_hash"] == alone["state_hash"]
+    assert got[0]["summary"]["state_hash"] != got[1]["summary"]["state_hash"]
+    again = granular.sweep(TINY_PUSH, cases[:2] + [{"simulation.seed": 4}], out=out)
+    assert [r["status"] for r in again] == ["skipped", "skipped", "ran"]
+    with pytest.raises(granular.InputError, match=r"cases\[0\] = 3 is invalid"):
+        granular.sweep(TINY_PUSH, [3], out=out)
