@@ -9,6 +9,8 @@ cd "$root"
 rm -rf target/wheels
 "$venv/bin/maturin" build --release --quiet --auditwheel skip -m python/Cargo.toml --out target/wheels
 "$venv/bin/pip" install --quiet --disable-pip-version-check --force-reinstall --no-deps target/wheels/granular-*.whl
-cargo build --release --quiet -p granular-cli --bin granular
+# The binary of the same build: `cargo nextest run --workspace --release` made it (building it
+# alone, `-p granular-cli`, would resolve other features and compile a second variant).
+test -x target/release/granular || cargo build --release --quiet --bin granular
 cd python/tests
 GRANULAR_BIN="$root/target/release/granular" "$venv/bin/python" -m pytest -q -p no:cacheprovider "$@"

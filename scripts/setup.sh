@@ -30,7 +30,7 @@ fi
 # (git-ignored); nothing is installed when it is complete.
 root="$(cd "$(dirname "$0")/.." && pwd)"
 venv="$root/.venv"
-if ! "$venv/bin/python" -c "import h5py, vtkmodules.vtkIOXML, pytest, dask.distributed" >/dev/null 2>&1 \
+if ! "$venv/bin/python" -c "import h5py, vtkmodules.vtkIOXML, pytest, dask.distributed, nbclient, ipykernel, matplotlib" >/dev/null 2>&1 \
   || [ ! -x "$venv/bin/maturin" ]; then
   echo "setup: creating $venv with tests/python/requirements.txt" >&2
   python3 -m venv "$venv"

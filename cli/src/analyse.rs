@@ -1525,6 +1525,36 @@ pub fn merge_into_summary(dir: &Path, analysis: &Value) -> Result<(), String> {
     output::write_file(&path, serde_json::to_string_pretty(&v).unwrap().as_bytes())
 }
 
+/// The analyses of a run directory again, from its checkpoint, written into its `analysis/`
+/// and merged into its summary.json (`granular analyse DIR`; the Python package's
+/// `granular.analyse`): returns the analysis summary and whether the run had finished.
+pub fn analyse_dir(dir: &Path) -> Result<(Value, bool), crate::CliError> {
+    use crate::CliError;
+    let file = dir.join("scenario.toml");
+    let (s, _) = crate::runner::load_scenario(&file)?;
+    let (p, state) = crate::runner::read_checkpoint(dir)?;
+    if resolve(&s).is_none() {
+        return Err(CliError::Input(format!(
+            "{}: nothing to analyse: expected exactly one [[blades]] or [[buckets]] entry (or [analysis] tool = \"NAME\"), with [analysis] enabled",
+            file.display()
+        )));
+    }
+    let v = write_all(
+        dir,
+        &Inputs {
+            s: &s,
+            columns: &p.columns,
+            rows: &p.rows,
+            snapshots: &p.analysis,
+            state: &state,
+        },
+    )
+    .map_err(|e| CliError::Run(format!("analysis: {e}")))?
+    .expect("resolved");
+    merge_into_summary(dir, &v).map_err(CliError::Run)?;
+    Ok((v, p.finished))
+}
+
 /// Arguments of `granular analyse`.
 #[derive(clap::Args)]
 pub struct AnalyseArgs {
@@ -1538,29 +1568,7 @@ pub struct AnalyseArgs {
 /// `granular analyse RUN_DIR`: the analyses again, from the run's checkpoint (the series, the
 /// analysis snapshots and the state at the checkpoint; after a finished run the final state).
 pub fn run(args: &AnalyseArgs) -> Result<(), crate::CliError> {
-    use crate::CliError;
-    let file = args.dir.join("scenario.toml");
-    let (s, _) = crate::runner::load_scenario(&file)?;
-    let (p, state) = crate::runner::read_checkpoint(&args.dir)?;
-    if resolve(&s).is_none() {
-        return Err(CliError::Input(format!(
-            "{}: nothing to analyse: expected exactly one [[blades]] or [[buckets]] entry (or [analysis] tool = \"NAME\"), with [analysis] enabled",
-            file.display()
-        )));
-    }
-    let v = write_all(
-        &args.dir,
-        &Inputs {
-            s: &s,
-            columns: &p.columns,
-            rows: &p.rows,
-            snapshots: &p.analysis,
-            state: &state,
-        },
-    )
-    .map_err(|e| CliError::Run(format!("analysis: {e}")))?
-    .expect("resolved");
-    merge_into_summary(&args.dir, &v).map_err(CliError::Run)?;
+    let (v, finished) = analyse_dir(&args.dir)?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&v).unwrap());
     } else {
@@ -1569,7 +1577,7 @@ pub fn run(args: &AnalyseArgs) -> Result<(), crate::CliError> {
             args.dir.display(),
             v["tool"].as_str().unwrap_or(""),
             args.dir.join("analysis").display(),
-            if p.finished {
+            if finished {
                 ""
             } else {
                 " (the run is not finished: analysed at its checkpoint)"

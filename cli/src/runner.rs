@@ -282,7 +282,7 @@ struct Session {
 /// the checkpoints (with series.csv beside them).
 struct Writer<'a> {
     sess: &'a Session,
-    interrupted: &'a dyn Fn() -> bool,
+    hooks: &'a RunHooks<'a>,
     pb: indicatif::ProgressBar,
     bar_stage: usize,
     rate_t: Instant,
@@ -352,6 +352,7 @@ impl Observer for Writer<'_> {
         self.pb.set_position(state.step - start);
         self.pb
             .set_message(format!("t = {:.4} s, {:.0} steps/s", state.time, self.rate));
+        (self.hooks.stepped)(v);
     }
 
     fn frame(&mut self, v: &View) -> Result<(), CliError> {
@@ -363,7 +364,7 @@ impl Observer for Writer<'_> {
     }
 
     fn stop(&self) -> bool {
-        (self.interrupted)()
+        (self.hooks.interrupted)()
     }
 }
 
@@ -519,10 +520,10 @@ fn ctrl_c() -> bool {
     INTERRUPTED.load(Ordering::SeqCst)
 }
 
-fn execute(sess: &Session, mut run: Run, interrupted: &dyn Fn() -> bool) -> Result<(), CliError> {
+fn execute(sess: &Session, mut run: Run, hooks: &RunHooks) -> Result<(), CliError> {
     let mut writer = Writer {
         sess,
-        interrupted,
+        hooks,
         pb: progress_bar(sess.quiet),
         bar_stage: usize::MAX,
         rate_t: Instant::now(),
@@ -541,17 +542,30 @@ fn execute(sess: &Session, mut run: Run, interrupted: &dyn Fn() -> bool) -> Resu
     finish(sess, &mut run)
 }
 
+/// What a caller of [`run_with`] is asked and told between chunks of steps.
+pub struct RunHooks<'a> {
+    /// Whether to stop now: the run writes its checkpoint and stops with an error naming
+    /// `granular resume`.
+    pub interrupted: &'a (dyn Fn() -> bool + Sync),
+    /// Told after every chunk of steps (beside the progress bar, when there is one).
+    pub stepped: &'a (dyn Fn(&View) + Sync),
+}
+
+/// The CLI's hooks: Ctrl-C (SIGTERM, SIGHUP) stops, nothing else is told.
+const CLI_HOOKS: RunHooks = RunHooks {
+    interrupted: &ctrl_c,
+    stepped: &|_| {},
+};
+
 /// `granular run FILE`: Ctrl-C checkpoints and stops the run.
 pub fn run(args: &RunArgs) -> Result<(), CliError> {
     install_ctrlc();
-    run_until(args, &ctrl_c).map(|_| ())
+    run_with(args, &CLI_HOOKS).map(|_| ())
 }
 
-/// `granular run FILE` for a caller with its own interruption (the Python package checks its
-/// signals): `interrupted` is asked after every chunk of steps; when it says yes the run
-/// writes its checkpoint and stops with an error naming `granular resume`. Returns the run
-/// directory.
-pub fn run_until(args: &RunArgs, interrupted: &dyn Fn() -> bool) -> Result<PathBuf, CliError> {
+/// `granular run FILE` for a caller with its own interruption and progress display (the Python
+/// package checks its signals and draws its own bar in Jupyter). Returns the run directory.
+pub fn run_with(args: &RunArgs, hooks: &RunHooks) -> Result<PathBuf, CliError> {
     let (s, text) = load_scenario_with(&args.file, &args.set)?;
     let file = args.file.display().to_string();
     match &args.backend {
@@ -616,7 +630,7 @@ pub fn run_until(args: &RunArgs, interrupted: &dyn Fn() -> bool) -> Result<PathB
     }
     // A checkpoint at step 0: a run killed before its first periodic checkpoint can resume.
     write_checkpoint(&sess.dir, run.state(), run.progress())?;
-    execute(&sess, run, interrupted)?;
+    execute(&sess, run, hooks)?;
     Ok(sess.dir)
 }
 
@@ -705,7 +719,7 @@ pub fn resume(args: &ResumeArgs) -> Result<(), CliError> {
         quiet: args.quiet,
     };
     install_ctrlc();
-    execute(&sess, run, &ctrl_c)
+    execute(&sess, run, &CLI_HOOKS)
 }
 
 #[cfg(test)]

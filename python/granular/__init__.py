@@ -9,7 +9,8 @@ The same library as the ``granular`` command-line tool::
     sim.step(1000)                                     # through the scenario's stages
     sim.positions, sim.radii, sim.energy, sim.state_hash()
     summary = granular.run("scenarios/blade_push.toml", out="runs/blade_push")
-    r = granular.read_run("runs/blade_push")           # r.series["t"], r.frames[-1]["position"]
+    r = granular.read_run("runs/blade_push")           # r.series["time"], r.frames[-1]["position"]
+    granular.analyse("runs/blade_push")                # the rig's analyses, as `granular analyse`
     granular.soil.coulomb(phi_deg=30, delta_deg=15, depth=0.1)
     granular.sweep("base.toml", [{"simulation.seed": s} for s in range(4)], out="sweep")
 
@@ -18,16 +19,17 @@ input raises :class:`InputError` (a ``ValueError``) with the CLI's ``FILE:LINE:C
 text; a failed run raises :class:`RunError`. Every array is a copy owned by numpy.
 """
 
-from ._granular import InputError, RunError, Scenario, Simulation, load, loads, __version__
+from ._granular import InputError, RunError, Scenario, Simulation, analyse, load, loads, __version__
 from ._granular import run as _run
 from . import soil
 from .runs import RunResult, read_run
-from .sweep import sweep
+from ._sweep import sweep
 
 __all__ = [
     "InputError",
     "RunError",
     "RunResult",
+    "analyse",
     "Scenario",
     "Simulation",
     "load",
@@ -47,23 +49,69 @@ def run(path, out=None, threads=None, backend=None, precision=None, force=False,
     ``run_dir`` added).
 
     ``overrides``: a dict of scenario keys to values, or ``KEY=VALUE`` strings as ``--set``.
-    ``progress``: the progress bar on stderr (default: when stderr is a terminal). Ctrl-C
-    writes a checkpoint and raises ``KeyboardInterrupt``; ``granular resume DIR`` continues.
+    ``progress``: None (default) draws the CLI's bar when stderr is a terminal and a tqdm bar
+    per stage in Jupyter (when tqdm is installed); True draws one of them always, False none; a
+    callable is called as ``progress(stage, stages, name, steps_in_stage, stage_steps, time)``
+    at each stage's start and at most every 0.2 s (an exception it raises stops the run, after
+    its checkpoint, and is raised here). Ctrl-C writes a checkpoint and raises
+    ``KeyboardInterrupt``; ``granular resume DIR`` continues.
     """
+    bar, callback = _progress(progress)
+    try:
+        return _run(
+            str(path),
+            out=None if out is None else str(out),
+            threads=threads,
+            backend=backend,
+            precision=precision,
+            force=force,
+            overrides=override_strings(overrides),
+            progress=bar,
+            callback=callback,
+        )
+    finally:
+        if hasattr(callback, "close"):
+            callback.close()
+
+
+def _progress(progress):
+    """(the CLI's bar on stderr, a callback) for :func:`run`'s ``progress``."""
     import sys
 
-    if progress is None:
-        progress = hasattr(sys.stderr, "isatty") and sys.stderr.isatty()
-    return _run(
-        str(path),
-        out=None if out is None else str(out),
-        threads=threads,
-        backend=backend,
-        precision=precision,
-        force=force,
-        overrides=override_strings(overrides),
-        progress=bool(progress),
-    )
+    if callable(progress):
+        return False, progress
+    if progress is False:
+        return False, None
+    if hasattr(sys.stderr, "isatty") and sys.stderr.isatty():
+        return True, None
+    if "ipykernel" in sys.modules:
+        try:
+            from tqdm.auto import tqdm
+        except ImportError:
+            return False, None
+        return False, _StageBars(tqdm)
+    return bool(progress), None
+
+
+class _StageBars:
+    """A tqdm bar per stage (Jupyter): steps into the stage of its length."""
+
+    def __init__(self, tqdm):
+        self.tqdm, self.bar, self.stage = tqdm, None, None
+
+    def __call__(self, stage, stages, name, steps, length, time):
+        if stage != self.stage:
+            self.close()
+            self.stage = stage
+            self.bar = self.tqdm(total=length, desc=f"{name} ({stage + 1}/{stages})", unit="step")
+        self.bar.n = min(steps, length)
+        self.bar.set_postfix_str(f"t = {time:.4f} s", refresh=False)
+        self.bar.refresh()
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
 
 
 def override_strings(overrides):

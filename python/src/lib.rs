@@ -1,6 +1,6 @@
 //! `granular._granular`: the native module of the Python package. It binds the `granular`
 //! library (scenarios, step-wise runs, frames, the soil models) and the command-line tool's
-//! `run` (the same run directory as `granular run`); `granular/__init__.py` adds the pure-Python
+//! `run` and `analyse` (the same run directory as `granular run`, the same analyses); `granular/__init__.py` adds the pure-Python
 //! parts (reading a run back, sweeps on Dask).
 //!
 //! Every array handed to Python is a **copy** (numpy owns it): the state it came from may be
@@ -410,9 +410,9 @@ impl Simulation {
         to_py(py, &granular::run::energy_json(&self.run.state().energy))
     }
 
-    /// Each wall body's load: `name`, `force` [N] (of the material on the wall... as in
-    /// summary.json), `moment` [N m], `displacement` [m], `position`, `velocity`, and `parts`
-    /// (name -> force, moment).
+    /// Each wall body's load as summary.json's `tools`: `name`, `force` [N] (of the body on
+    /// the material, the thesis's sign), `moment` [N m] (about its reference point),
+    /// `displacement` [m], `position`, `velocity`, and `parts` (name -> force, moment).
     #[getter]
     fn wall_loads(&self, py: Python<'_>) -> PyResult<PyObject> {
         let loads = granular_core::backend::tool_loads_of(self.run.state());
@@ -533,9 +533,12 @@ impl Simulation {
 }
 
 /// Runs a scenario file into a run directory exactly as `granular run` does (the same files,
-/// the same state hash) and returns its summary.json as a dict.
+/// the same state hash) and returns its summary.json as a dict. `progress`: the CLI's bar on
+/// stderr; `callback(stage, stages, name, steps_in_stage, stage_steps, time)`: called with the
+/// GIL at each stage's first chunk and at most every 0.2 s otherwise (`stage_steps` is the
+/// stage's length, the most a settle stage may take).
 #[pyfunction]
-#[pyo3(signature = (path, out = None, threads = None, backend = None, precision = None, force = false, overrides = Vec::new(), progress = false))]
+#[pyo3(signature = (path, out = None, threads = None, backend = None, precision = None, force = false, overrides = Vec::new(), progress = false, callback = None))]
 #[allow(clippy::too_many_arguments)]
 fn run(
     py: Python<'_>,
@@ -547,6 +550,7 @@ fn run(
     force: bool,
     overrides: Vec<String>,
     progress: bool,
+    callback: Option<PyObject>,
 ) -> PyResult<PyObject> {
     let threads = match threads {
         None => None,
@@ -574,9 +578,44 @@ fn run(
         set: overrides,
     };
     let interrupted = AtomicBool::new(false);
-    let got = py.allow_threads(|| {
-        granular_cli::runner::run_until(&args, &|| python_interrupted(&interrupted))
-    });
+    let failed: std::sync::Mutex<Option<PyErr>> = std::sync::Mutex::new(None);
+    let last = std::sync::Mutex::new((usize::MAX, std::time::Instant::now()));
+    let stepped = |v: &granular::run::View| {
+        let Some(cb) = &callback else { return };
+        let mut last = last.lock().expect("not poisoned");
+        let stage = v.progress.stage.min(v.scenario.stages.len() - 1);
+        if last.0 == stage && last.1.elapsed().as_secs_f64() < 0.2 {
+            return;
+        }
+        *last = (stage, std::time::Instant::now());
+        let start = v.progress.stages.last().map_or(0, |l| l.start_step);
+        let len = granular::run::stage_len(v.scenario, stage, v.state.dt);
+        let name = v.scenario.stages[stage].name.clone();
+        let args = (
+            stage,
+            v.scenario.stages.len(),
+            name,
+            v.state.step - start,
+            len,
+            v.state.time,
+        );
+        Python::with_gil(|py| {
+            if let Err(e) = cb.call1(py, args) {
+                // The callback's error stops the run and is raised once it has stopped.
+                failed.lock().expect("not poisoned").get_or_insert(e);
+            }
+        });
+    };
+    let stop =
+        || python_interrupted(&interrupted) || failed.lock().expect("not poisoned").is_some();
+    let hooks = granular_cli::runner::RunHooks {
+        interrupted: &stop,
+        stepped: &stepped,
+    };
+    let got = py.allow_threads(|| granular_cli::runner::run_with(&args, &hooks));
+    if let Some(e) = failed.lock().expect("not poisoned").take() {
+        return Err(e);
+    }
     if interrupted.load(Ordering::SeqCst) {
         return Err(PyKeyboardInterrupt::new_err(match got {
             Err(e) => e.to_string(),
@@ -591,6 +630,16 @@ fn run(
     let d = to_py(py, &summary)?;
     d.bind(py).set_item("run_dir", dir.display().to_string())?;
     Ok(d)
+}
+
+/// The rig's analyses of a run directory (`granular analyse DIR`): written into its
+/// `analysis/`, merged into its summary.json, and returned (the dict `--json` prints).
+#[pyfunction]
+fn analyse(py: Python<'_>, dir: PathBuf) -> PyResult<PyObject> {
+    let (v, _) = py
+        .allow_threads(|| granular_cli::analyse::analyse_dir(&dir))
+        .map_err(py_err)?;
+    to_py(py, &v)
 }
 
 /// A blade-force model of `granular soil` (rankine, coulomb, perumpral, logspiral,
@@ -657,6 +706,13 @@ fn number(key: &str, v: &Bound<'_, PyAny>) -> PyResult<f64> {
     })
 }
 
+/// Panics inside Rust, on purpose: the documented way to see (and test) that a Rust panic
+/// reaches Python as `pyo3_runtime.PanicException` and the interpreter lives on.
+#[pyfunction]
+fn _provoke_panic(message: &str) -> PyResult<()> {
+    panic!("{message}")
+}
+
 /// The native module.
 #[pymodule]
 fn _granular(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -670,5 +726,7 @@ fn _granular(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(loads, m)?)?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(soil, m)?)?;
+    m.add_function(wrap_pyfunction!(analyse, m)?)?;
+    m.add_function(wrap_pyfunction!(_provoke_panic, m)?)?;
     Ok(())
 }

@@ -1,5 +1,5 @@
 """What the package shares with the CLI: the error texts, the run directory, the soil numbers;
-reading a run back; sweeps on Dask."""
+reading a run back."""
 
 import json
 import os
@@ -49,7 +49,13 @@ def test_run_writes_what_granular_run_writes(tmp_path, granular_bin):
 
 
 def test_read_run_gives_the_series_and_frames(tmp_path):
-    granular.run(TINY_PUSH, out=tmp_path / "r")
+    calls = []
+    granular.run(TINY_PUSH, out=tmp_path / "r", progress=lambda *a: calls.append(a))
+    # The progress callback saw both stages in order, each from its start, time advancing.
+    assert [c[2] for c in calls][0] == "fill" and calls[-1][2] == "push"
+    assert {c[2] for c in calls} == {"fill", "push"}
+    assert all(c[1] == 2 and 0 <= c[3] <= c[4] for c in calls)
+    assert all(b[5] >= a[5] for a, b in zip(calls, calls[1:]))
     r = granular.read_run(tmp_path / "r")
     assert r.summary["complete"] is True
     n = r.summary["rows"]
@@ -92,18 +98,27 @@ def test_rankine_is_the_passive_earth_pressure():
         granular.soil.coulomb(density="heavy")
 
 
-def test_a_sweep_runs_each_case_once_on_dask(tmp_path):
-    cases = [{"simulation.seed": 1}, {"simulation.seed": 2}, {"simulation.time_step": -1.0}]
-    out = tmp_path / "sweep"
-    got = granular.sweep(TINY_PUSH, cases, out=out, retries=1)
-    assert [r["status"] for r in got] == ["ran", "ran", "failed"]
-    assert "time_step" in got[2]["error"]
-    assert sorted(os.listdir(out)) == ["case-000", "case-001"]  # no temporaries left
-    # Each case is the run its overrides make: the same state as a run of its own.
-    alone = granular.run(TINY_PUSH, out=tmp_path / "alone", overrides={"simulation.seed": 2})
-    assert got[1]["summary"]["state_hash"] == alone["state_hash"]
-    assert got[0]["summary"]["state_hash"] != got[1]["summary"]["state_hash"]
-    again = granular.sweep(TINY_PUSH, cases[:2] + [{"simulation.seed": 4}], out=out)
-    assert [r["status"] for r in again] == ["skipped", "skipped", "ran"]
-    with pytest.raises(granular.InputError, match=r"cases\[0\] = 3 is invalid"):
-        granular.sweep(TINY_PUSH, [3], out=out)
+def test_analyse_gives_the_cli_s_analyses(tmp_path, granular_bin):
+    scenario = ROOT / "tests" / "good" / "analysis_blade.toml"
+    granular.run(scenario, out=tmp_path / "a")
+    got = granular.analyse(tmp_path / "a")
+    code, out, err = cli(granular_bin, "analyse", tmp_path / "a", "--json")
+    assert code == 0, err
+    assert got == json.loads(out)
+    assert got["tool"] == "blade"
+    # The summary carries the analysis the run wrote, as read back.
+    assert granular.read_run(tmp_path / "a").summary["analysis"]["tool"] == "blade"
+    with pytest.raises(granular.InputError, match="nothing to analyse"):
+        granular.run(TINY_PUSH, out=tmp_path / "t")
+        granular.analyse(tmp_path / "t")
+
+
+def test_an_error_in_the_progress_callback_stops_the_run_and_is_raised(tmp_path):
+    def fail(*_):
+        raise ZeroDivisionError("in the callback")
+
+    with pytest.raises(ZeroDivisionError, match="in the callback"):
+        granular.run(TINY_PUSH, out=tmp_path / "x", progress=fail)
+    # Stopped after its checkpoint, as Ctrl-C stops it: resumable, not complete.
+    assert (tmp_path / "x" / "checkpoint.bin").exists()
+    assert not (tmp_path / "x" / "summary.json").exists()

@@ -129,7 +129,7 @@ def test_removed_bodies_leave_and_their_energy_is_booked():
     sim.step(200)
     ids = np.unique(sim.body_ids)
     n = len(ids)
-    assert sim.remove_bodies([int(ids[0]), int(ids[1])]) == 2
+    assert sim.remove_bodies(ids[:2]) == 2  # a numpy array of ids, as body_ids gives
     assert len(np.unique(sim.body_ids)) == n - 2
     assert int(ids[0]) not in set(sim.body_ids.tolist())
     assert sim.energy["removed"] != 0.0
@@ -173,3 +173,10 @@ def test_bad_arguments_are_errors_that_name_them():
         sim.gravity = (float("nan"), 0.0)
     with pytest.raises(TypeError):
         sim.step("ten")
+
+
+def test_a_rust_panic_is_an_exception_and_the_interpreter_lives_on():
+    with pytest.raises(BaseException) as e:
+        granular._granular._provoke_panic("on purpose")
+    assert type(e.value).__name__ == "PanicException" and "on purpose" in str(e.value)
+    assert granular.soil.rankine(delta_deg=0)["Kp"] > 1
