@@ -442,8 +442,12 @@ fn bucket_on_its_free_arm_runs_with_its_parts_in_the_series() {
 /// travels exactly v n dt, particle-steps count disks. A blade preset on the GPU is refused.
 #[test]
 fn blade_bench_times_the_cut_of_a_corn_bed() {
+    let dir = scratch("blade_bench");
+    let scenario = dir.join("blade-corn-10k.toml");
     let o = run(&[
         "bench",
+        "--write-scenario",
+        scenario.to_str().unwrap(),
         "--preset",
         "blade-corn-10k",
         "--settle",
@@ -471,9 +475,29 @@ fn blade_bench_times_the_cut_of_a_corn_bed() {
     let dt = b["time_step_s"].as_f64().unwrap();
     let travel = b["blade_travel_m"].as_f64().unwrap();
     assert!((travel - 0.01 * 20.0 * dt).abs() < 1e-15, "{b}");
+    // The benchmark times what `granular run` of its scenario does: the same end state.
+    let o = run_scenario(
+        scenario.to_str().unwrap(),
+        &dir.join("run"),
+        &["--threads", "2"],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("run/summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["state_hash"], b["state_hash"], "{b}");
+    assert_eq!(summary["steps"].as_u64().unwrap(), 1020);
     let o = run(&["bench", "--preset", "blade-corn-10k", "--backend", "gpu"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(text(&o).contains("expected cpu (the blade presets run on the CPU backend)"));
+    let o = run(&[
+        "bench",
+        "--preset",
+        "settle-10k",
+        "--write-scenario",
+        "x.toml",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o).contains("expected a blade preset"), "{}", text(&o));
     let o = run(&["bench", "--preset", "blade-corn-1k"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(text(&o).contains("blade-corn-10k"), "{}", text(&o));

@@ -44,6 +44,10 @@ pub struct BenchArgs {
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
+    /// Write the blade preset's scenario (with --settle, --steps and --seed) to this file, to
+    /// run it with `granular run` (the same state as the benchmark's at its end).
+    #[arg(long, value_name = "FILE")]
+    write_scenario: Option<std::path::PathBuf>,
 }
 
 impl BenchArgs {
@@ -64,6 +68,15 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
             .collect();
         CliError::Input(format!("{e}, or {}", blades.join(", ")))
     })?;
+    if let Some(path) = &args.write_scenario {
+        return Err(CliError::Input(format!(
+            "--write-scenario {} is invalid for --preset {}: expected a blade preset ({}); the settle \
+             presets' bed is scenarios/settle_box.toml at 1,000 disks",
+            path.display(),
+            args.preset,
+            granular::presets::BLADE_PRESETS[0].0
+        )));
+    }
     if args.backend != "cpu" && args.backend != "gpu" {
         return Err(CliError::Input(format!(
             "--backend = {} is invalid: expected cpu or gpu",
@@ -226,6 +239,9 @@ fn blade(args: &BenchArgs, clumps: usize) -> Result<(), CliError> {
     let text = granular::presets::blade_corn_scenario(clumps, args.seed, fill.max(1), args.steps);
     let s = granular::scenario::parse(&args.preset, &text)
         .map_err(|e| CliError::Input(e.to_string()))?;
+    if let Some(path) = &args.write_scenario {
+        crate::output::write_file(path, text.as_bytes()).map_err(CliError::Run)?;
+    }
     let mut state =
         granular::build::build_state(&s).map_err(|(p, e)| CliError::Input(format!("{p}: {e}")))?;
     state.params.track_energy = args.energy_or(true);
