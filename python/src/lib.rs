@@ -58,6 +58,27 @@ fn python_interrupted(flag: &AtomicBool) -> bool {
     flag.load(Ordering::SeqCst)
 }
 
+/// A worker-thread count as the CLI's `--threads` takes it (0: one per core).
+fn thread_count(threads: i64) -> PyResult<usize> {
+    if !(0..=granular::scenario::MAX_THREADS as i64).contains(&threads) {
+        return Err(InputError::new_err(format!(
+            "threads = {threads} is invalid: expected 0 (one per core) to {}",
+            granular::scenario::MAX_THREADS
+        )));
+    }
+    Ok(threads as usize)
+}
+
+/// The GPU's precision, checked on every backend as the CLI's `--precision` is.
+fn check_precision(precision: &str) -> PyResult<()> {
+    if precision != "f32" && precision != "f64" {
+        return Err(InputError::new_err(format!(
+            "precision = {precision} is invalid: expected f32 or f64"
+        )));
+    }
+    Ok(())
+}
+
 /// A scenario read and validated: build it into a [`Simulation`], or run it to a directory.
 #[pyclass(module = "granular", frozen)]
 struct Scenario {
@@ -102,17 +123,8 @@ impl Scenario {
         backend: &str,
         precision: &str,
     ) -> PyResult<Simulation> {
-        if !(0..=granular::scenario::MAX_THREADS as i64).contains(&threads) {
-            return Err(InputError::new_err(format!(
-                "threads = {threads} is invalid: expected 0 (one per core) to {}",
-                granular::scenario::MAX_THREADS
-            )));
-        }
-        if precision != "f32" && precision != "f64" {
-            return Err(InputError::new_err(format!(
-                "precision = {precision} is invalid: expected f32 or f64"
-            )));
-        }
+        let threads = thread_count(threads)?;
+        check_precision(precision)?;
         let (spec, text, file) = (self.spec.clone(), self.text.clone(), self.file.clone());
         let backend = backend.to_string();
         let precision = precision.to_string();
@@ -552,20 +564,9 @@ fn run(
     progress: bool,
     callback: Option<PyObject>,
 ) -> PyResult<PyObject> {
-    let threads = match threads {
-        None => None,
-        Some(t) if (0..=granular::scenario::MAX_THREADS as i64).contains(&t) => Some(t as usize),
-        Some(t) => {
-            return Err(InputError::new_err(format!(
-                "threads = {t} is invalid: expected 0 (one per core) to {}",
-                granular::scenario::MAX_THREADS
-            )))
-        }
-    };
-    if let Some(p) = precision.as_deref().filter(|p| *p != "f32" && *p != "f64") {
-        return Err(InputError::new_err(format!(
-            "precision = {p} is invalid: expected f32 or f64"
-        )));
+    let threads = threads.map(thread_count).transpose()?;
+    if let Some(p) = &precision {
+        check_precision(p)?;
     }
     let args = granular_cli::runner::RunArgs {
         file: path,

@@ -291,10 +291,10 @@ impl Run {
     /// The current state, to change between advances (a body removed, gravity or a wall's
     /// velocity set): the GPU backend uploads the change before its next step.
     pub fn state_mut(&mut self) -> &mut State {
-        if self.pending.is_some() {
-            return self.pending.as_mut().expect("pending");
+        match &mut self.pending {
+            Some(state) => state,
+            None => self.stepper.state_mut().expect("uploaded"),
         }
-        self.stepper.state_mut().expect("uploaded")
     }
 
     /// What an observer sees now.
