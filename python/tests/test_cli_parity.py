@@ -34,18 +34,54 @@ def test_a_scenario_from_text_is_located_in_its_name():
 
 
 def test_run_writes_what_granular_run_writes(tmp_path, granular_bin):
-    summary = granular.run(TINY_PUSH, out=tmp_path / "py", overrides={"simulation.seed": 3})
-    code, _, err = cli(granular_bin, "run", TINY_PUSH, "--out", tmp_path / "cli", "--quiet",
-                       "--set", "simulation.seed=3")
+    # A shipped scenario (the benchmark bed at 1,000 disks, frames every 5,000 steps).
+    shipped = ROOT / "scenarios" / "settle_box.toml"
+    summary = granular.run(shipped, out=tmp_path / "py", threads=2)
+    code, _, err = cli(granular_bin, "run", shipped, "--out", tmp_path / "cli", "--quiet",
+                       "--threads", "2")
     assert code == 0, err
     files = lambda d: sorted(str(p.relative_to(d)) for p in pathlib.Path(d).rglob("*") if p.is_file())
     assert files(tmp_path / "py") == files(tmp_path / "cli")
+    assert "frames/particles_00004.vtp" in files(tmp_path / "py")
     cli_summary = json.loads((tmp_path / "cli" / "summary.json").read_text())
     assert summary["state_hash"] == cli_summary["state_hash"]
+    # The state the test suite recorded for this scenario (tests/recorded_runs.txt).
+    recorded = dict(line.split()[:2] for line in (ROOT / "tests" / "recorded_runs.txt").read_text().splitlines()
+                    if line.strip() and not line.startswith("#"))
+    assert summary["state_hash"] == recorded["scenarios/settle_box.toml"]
     assert summary["run_dir"] == str(tmp_path / "py")
     assert (tmp_path / "py" / "series.csv").read_text() == (tmp_path / "cli" / "series.csv").read_text()
     with pytest.raises(granular.InputError, match="already holds a run"):
-        granular.run(TINY_PUSH, out=tmp_path / "py")
+        granular.run(shipped, out=tmp_path / "py")
+    # Overrides as a dict are the CLI's --set.
+    a = granular.run(TINY_PUSH, out=tmp_path / "a", overrides={"simulation.seed": 3})
+    code, _, err = cli(granular_bin, "run", TINY_PUSH, "--out", tmp_path / "b", "--quiet",
+                       "--set", "simulation.seed=3")
+    assert code == 0, err
+    assert a["state_hash"] == json.loads((tmp_path / "b" / "summary.json").read_text())["state_hash"]
+
+
+def test_stage_bars_draw_one_bar_per_stage(tmp_path):
+    made = []
+
+    class Bar:  # tqdm's interface as _StageBars uses it
+        def __init__(self, total, desc, unit):
+            self.total, self.desc, self.n, self.closed = total, desc, 0, False
+            made.append(self)
+
+        def set_postfix_str(self, text, refresh):
+            self.postfix = text
+
+        def refresh(self):
+            assert self.n <= self.total
+
+        def close(self):
+            self.closed = True
+
+    granular.run(TINY_PUSH, out=tmp_path / "r", progress=granular._StageBars(Bar))
+    assert [b.desc for b in made] == ["fill (1/2)", "push (2/2)"]
+    assert all(b.closed for b in made)
+    assert made[1].total == 3000
 
 
 def test_read_run_gives_the_series_and_frames(tmp_path):
