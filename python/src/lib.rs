@@ -231,6 +231,12 @@ impl Simulation {
         Ok(advance_name(got))
     }
 
+    /// The pebbles, which the per-pebble arrays copy (the same values as a frame's).
+    fn pebbles(&self) -> &granular_core::body::PebbleSet {
+        &self.run.state().particles.pebbles
+    }
+
+    /// A frame of the current state (for its contacts).
     fn frame(&self) -> granular::frame::Frame {
         let p = self.run.progress();
         let stage = p
@@ -336,49 +342,71 @@ impl Simulation {
     /// body index in `bodies` and the stable id in `body_ids`.
     #[getter]
     fn positions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        pairs(py, self.frame().position)
+        pairs(
+            py,
+            self.pebbles().pos.iter().flat_map(|v| [v.x, v.y]).collect(),
+        )
     }
 
     /// Pebble velocities [m/s], (n, 2); a copy.
     #[getter]
     fn velocities<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        pairs(py, self.frame().velocity)
+        pairs(
+            py,
+            self.pebbles().vel.iter().flat_map(|v| [v.x, v.y]).collect(),
+        )
     }
 
     /// Each pebble's body angle [rad], (n,); a copy.
     #[getter]
     fn angles<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
-        column(py, self.frame().angle)
+        let b = &self.run.state().particles.bodies;
+        column(
+            py,
+            self.pebbles()
+                .body
+                .iter()
+                .map(|&k| b.angle[k as usize])
+                .collect(),
+        )
     }
 
     /// Angular velocities [rad/s], (n,); a copy.
     #[getter]
     fn spins<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
-        column(py, self.frame().omega)
+        column(py, self.pebbles().omega.clone())
     }
 
     /// Pebble radii [m], (n,); a copy.
     #[getter]
     fn radii<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
-        column(py, self.frame().radius)
+        column(py, self.pebbles().radius.clone())
     }
 
     /// Each pebble's body index (changes when bodies are removed), (n,); a copy.
     #[getter]
     fn bodies<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
-        column(py, self.frame().body)
+        column(py, self.pebbles().body.clone())
     }
 
     /// Each pebble's stable body id (kept across removals), (n,); a copy.
     #[getter]
     fn body_ids<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
-        column(py, self.frame().body_id)
+        let b = &self.run.state().particles.bodies;
+        column(
+            py,
+            self.pebbles()
+                .body
+                .iter()
+                .map(|&k| b.id[k as usize])
+                .collect(),
+        )
     }
 
     /// Each pebble's material index into `material_names`, (n,); a copy.
     #[getter]
     fn materials<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
-        column(py, self.frame().material)
+        column(py, self.pebbles().material.clone())
     }
 
     /// Each body's mass [kg], indexed by `bodies` (a clump's mass once), (bodies,); a copy.

@@ -2,7 +2,6 @@
 reading a run back."""
 
 import json
-import os
 import pathlib
 
 import numpy as np

@@ -1,6 +1,5 @@
 """The example notebook runs from top to bottom (nbclient) and draws what it says."""
 
-import pathlib
 
 import nbformat
 from nbclient import NotebookClient

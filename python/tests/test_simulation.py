@@ -78,7 +78,6 @@ def test_arrays_are_copies_that_a_step_does_not_change():
     before = sim.positions
     sim.step(10)
     assert sim.positions[0, 1] < before[0, 1]
-    assert before.flags["OWNDATA"] or before.base is not None  # numpy's own memory
 
 
 def test_stepping_through_the_stages_is_the_cli_run(tmp_path, granular_bin):
@@ -95,8 +94,15 @@ def test_stepping_through_the_stages_is_the_cli_run(tmp_path, granular_bin):
     assert sim.run() == "finished" and sim.finished
     code, _, err = cli(granular_bin, "run", TINY_PUSH, "--out", tmp_path / "cli", "--quiet")
     assert code == 0, err
-    summary = granular.read_run(tmp_path / "cli").summary
+    r = granular.read_run(tmp_path / "cli")
+    summary = r.summary
     assert sim.state_hash() == summary["state_hash"]
+    # The per-pebble arrays are the final frame run.h5 holds, value for value.
+    last = r.frames[-1]
+    for name, key in [("positions", "position"), ("velocities", "velocity"), ("angles", "angle"),
+                      ("spins", "omega"), ("radii", "radius"), ("bodies", "body"),
+                      ("body_ids", "body_id"), ("materials", "material")]:
+        np.testing.assert_array_equal(getattr(sim, name), last[key], err_msg=name)
     assert sim.steps == summary["steps"]
     # The blade pushed the bed: the material's reaction on it is against the push.
     blade = next(w for w in sim.wall_loads if w["name"] == "blade")
