@@ -65,6 +65,7 @@ pub(super) fn source(precision: GpuPrecision, max_neighbours: u32, max_walls: u3
 /// Every entry point, in the order a step runs them (the last two on demand).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(super) enum Kernel {
+    PlanRebuild,
     GridCount,
     GridBin,
     ScanLocal,
@@ -84,7 +85,8 @@ pub(super) enum Kernel {
 }
 
 impl Kernel {
-    pub(super) const ALL: [Kernel; 16] = [
+    pub(super) const ALL: [Kernel; 17] = [
+        Kernel::PlanRebuild,
         Kernel::GridCount,
         Kernel::GridBin,
         Kernel::ScanLocal,
@@ -105,6 +107,7 @@ impl Kernel {
 
     fn entry(self) -> &'static str {
         match self {
+            Kernel::PlanRebuild => "plan_rebuild",
             Kernel::GridCount => "grid_count",
             Kernel::GridBin => "grid_bin",
             Kernel::ScanLocal => "scan_local",
@@ -125,9 +128,36 @@ impl Kernel {
     }
 }
 
-/// The compiled pipelines and their shared layout.
+/// The rebuild kernels, dispatched indirectly with the workgroup counts `plan_rebuild` writes,
+/// each with the index of its count in the indirect buffer (see `kernels/neighbours.wgsl`).
+pub(super) const REBUILD: [(Kernel, usize); 10] = [
+    (Kernel::GridCount, PLAN_CELLS),
+    (Kernel::GridBin, PLAN_PEBBLES),
+    (Kernel::ScanLocal, PLAN_SCAN_BLOCKS),
+    (Kernel::ScanTop, PLAN_ONE),
+    (Kernel::ScanAdd, PLAN_CELLS),
+    (Kernel::GridScatter, PLAN_PEBBLES),
+    (Kernel::BuildRows, PLAN_PEBBLES),
+    (Kernel::CommitRows, PLAN_PEBBLES),
+    (Kernel::BuildLower, PLAN_PEBBLES),
+    (Kernel::FinishRebuild, PLAN_ONE),
+];
+/// Index of the workgroup count over the grid's cells.
+pub(super) const PLAN_CELLS: usize = 0;
+/// Index of the workgroup count over the pebbles.
+pub(super) const PLAN_PEBBLES: usize = 1;
+/// Index of the prefix sum's block count.
+pub(super) const PLAN_SCAN_BLOCKS: usize = 2;
+/// Index of the single workgroup.
+pub(super) const PLAN_ONE: usize = 3;
+/// Number of counts (`NPLAN` in the WGSL).
+pub(super) const NPLAN: usize = 4;
+
+/// The compiled pipelines and their layouts: group 0 (every state buffer) for all, group 1 (the
+/// rebuild's indirect arguments) for `plan_rebuild` alone.
 pub(super) struct Kernels {
     pub layout: wgpu::BindGroupLayout,
+    pub plan_layout: wgpu::BindGroupLayout,
     pipelines: Vec<wgpu::ComputePipeline>,
 }
 
@@ -155,9 +185,21 @@ impl Kernels {
             label: Some("granular"),
             entries: &entries,
         });
+        let plan_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("rebuild plan"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                ..entries[0]
+            }],
+        });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("granular"),
             bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let plan_pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("rebuild plan"),
+            bind_group_layouts: &[Some(&layout), Some(&plan_layout)],
             immediate_size: 0,
         });
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
@@ -169,7 +211,11 @@ impl Kernels {
             .map(|k| {
                 device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                     label: Some(k.entry()),
-                    layout: Some(&pipeline_layout),
+                    layout: Some(if *k == Kernel::PlanRebuild {
+                        &plan_pipeline_layout
+                    } else {
+                        &pipeline_layout
+                    }),
                     module: &module,
                     entry_point: Some(k.entry()),
                     compilation_options: Default::default(),
@@ -177,7 +223,11 @@ impl Kernels {
                 })
             })
             .collect();
-        Kernels { layout, pipelines }
+        Kernels {
+            layout,
+            plan_layout,
+            pipelines,
+        }
     }
 
     /// The pipeline of a kernel.

@@ -2,7 +2,8 @@
 //! gather and leapfrog, wall stage, energy ledger) in WGSL compute shaders driven by wgpu, so it
 //! runs on Vulkan, Metal and DX12 - and on Mesa's lavapipe, where CI tests it.
 //!
-//! Many steps go into one submission (about 14 dispatches a step, no CPU round trip); the host
+//! Many steps go into one submission (15 dispatches a step, 10 of them the neighbour rebuild's,
+//! which launch no workgroups unless a rebuild is due; no CPU round trip); the host
 //! reads back only what it is asked for: tool loads, the energy sums, the whole state. The
 //! device computes in f32 by default, in f64 where the adapter offers `SHADER_F64` and the
 //! caller asks for it ([`GpuPrecision`]). Results are deterministic run to run (rows sorted by
@@ -63,6 +64,9 @@ impl Default for GpuOptions {
 struct Resident {
     buffers: Vec<wgpu::Buffer>,
     bind_group: wgpu::BindGroup,
+    /// The rebuild's indirect arguments (see `kernels::REBUILD`) and their bind group.
+    rebuild_args: wgpu::Buffer,
+    plan_group: wgpu::BindGroup,
     sizes: Sizes,
     /// The state as uploaded (prepared), with what the device does not hold.
     base: State,
@@ -120,6 +124,12 @@ impl GpuBackend {
         // Vulkan, Metal, DX12 (not GL: compute needs the primary backends); WGPU_BACKEND overrides.
         let mut descriptor = wgpu::InstanceDescriptor::new_without_display_handle();
         descriptor.backends = wgpu::Backends::PRIMARY;
+        // wgpu's check of indirect arguments adds a dispatch before every indirect one; the only
+        // indirect arguments here are the rebuild's, written by `plan_rebuild` as zero or the
+        // counts the host computed (and checked against the limits) at upload.
+        descriptor
+            .flags
+            .remove(wgpu::InstanceFlags::VALIDATION_INDIRECT_CALL);
         let instance = wgpu::Instance::new(descriptor.with_env());
         let adapter =
             pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions::default()))
@@ -267,16 +277,6 @@ impl GpuBackend {
         let z = r.sizes;
         let groups = |n: u32| n.div_ceil(WG).max(1);
         let sequence = [
-            (Kernel::GridCount, groups(z.cells)),
-            (Kernel::GridBin, groups(z.pebbles)),
-            (Kernel::ScanLocal, z.scan_blocks.max(1)),
-            (Kernel::ScanTop, 1),
-            (Kernel::ScanAdd, groups(z.cells)),
-            (Kernel::GridScatter, groups(z.pebbles)),
-            (Kernel::BuildRows, groups(z.pebbles)),
-            (Kernel::CommitRows, groups(z.pebbles)),
-            (Kernel::BuildLower, groups(z.pebbles)),
-            (Kernel::FinishRebuild, 1),
             (Kernel::ContactForces, groups(z.pebbles)),
             (Kernel::IntegrateBodies, groups(z.bodies)),
             (Kernel::WallPartial, groups(z.pebbles)),
@@ -286,7 +286,14 @@ impl GpuBackend {
         {
             let mut pass = encoder.begin_compute_pass(&Default::default());
             pass.set_bind_group(0, &r.bind_group, &[]);
+            pass.set_bind_group(1, &r.plan_group, &[]);
             for _ in 0..steps {
+                pass.set_pipeline(self.kernels.pipeline(Kernel::PlanRebuild));
+                pass.dispatch_workgroups(1, 1, 1);
+                for &(k, slot) in &kernels::REBUILD {
+                    pass.set_pipeline(self.kernels.pipeline(k));
+                    pass.dispatch_workgroups_indirect(&r.rebuild_args, (12 * slot) as u64);
+                }
                 for &(k, n) in &sequence {
                     pass.set_pipeline(self.kernels.pipeline(k));
                     pass.dispatch_workgroups(n, 1, 1);
@@ -463,6 +470,34 @@ impl Backend for GpuBackend {
             layout: &self.kernels.layout,
             entries: &entries,
         });
+        // The rebuild's indirect arguments: NPLAN triples (set by `plan_rebuild` each step), then
+        // the full workgroup counts.
+        let groups = |n: u32| n.div_ceil(WG).max(1);
+        let mut plan = vec![0u32, 1, 1].repeat(kernels::NPLAN);
+        let mut full = [0u32; kernels::NPLAN];
+        full[kernels::PLAN_CELLS] = groups(sizes.cells);
+        full[kernels::PLAN_PEBBLES] = groups(sizes.pebbles);
+        full[kernels::PLAN_SCAN_BLOCKS] = sizes.scan_blocks.max(1);
+        full[kernels::PLAN_ONE] = 1;
+        plan.extend(full);
+        let rebuild_args = self
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("rebuild plan"),
+                contents: &plan
+                    .iter()
+                    .flat_map(|x| x.to_le_bytes())
+                    .collect::<Vec<u8>>(),
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::INDIRECT,
+            });
+        let plan_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("rebuild plan"),
+            layout: &self.kernels.plan_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: rebuild_args.as_entire_binding(),
+            }],
+        });
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(GranularError::invalid(
                 "backend",
@@ -479,6 +514,8 @@ impl Backend for GpuBackend {
         self.resident = Some(Resident {
             buffers,
             bind_group,
+            rebuild_args,
+            plan_group,
             sizes,
             base,
             steps: 0,

@@ -1,9 +1,13 @@
 // The broad phase on the device: pebbles binned into a hashed cell grid by a counting sort
 // (count, prefix sum, scatter), then each pebble's row of partners j > i within
 // r_i + r_j + skin, sorted by j (so rows, and every sum over them, are independent of the
-// atomics' order), with the contact history carried over from the old row by partner. Every
-// kernel returns at once unless the rebuild flag is set, so the whole sequence is recorded
-// into every step and costs a few empty dispatches when no rebuild is due.
+// atomics' order), with the contact history carried over from the old row by partner.
+//
+// The whole sequence is recorded into every step; `plan_rebuild` runs first and writes the
+// workgroup counts of the rebuild's dispatches (dispatched indirectly): the full counts when the
+// rebuild flag is set, zero otherwise, so a step without a rebuild launches no rebuild
+// workgroups at all (on a software rasteriser each launched dispatch costs ~0.1 ms). Every
+// rebuild kernel still returns at once unless the flag is set.
 
 var<workgroup> scan_shared: array<u32, WG>;
 var<workgroup> rebuild_due: u32;
@@ -19,6 +23,20 @@ fn cell_of(p: vec2<real>) -> vec2<i32> {
 }
 
 fn rebuilding() -> bool { return atomicLoad(&flags[0]) != 0u; }
+
+// The indirect arguments of the rebuild's dispatches (group 1, bound only for `plan_rebuild`,
+// since a buffer may not be storage and indirect in one dispatch): NPLAN triples (x, 1, 1), then
+// the NPLAN full workgroup counts the host wrote at upload.
+@group(1) @binding(0) var<storage, read_write> rebuild_args: array<u32>;
+const NPLAN: u32 = 4u;
+
+@compute @workgroup_size(1)
+fn plan_rebuild() {
+    let due = rebuilding();
+    for (var k = 0u; k < NPLAN; k++) {
+        rebuild_args[3u * k] = select(0u, rebuild_args[3u * NPLAN + k], due);
+    }
+}
 
 // Insertion sort of the first n entries (rows are short).
 fn sort_row(row: ptr<function, array<u32, MAXN>>, n: u32) {
