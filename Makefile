@@ -11,9 +11,11 @@ demo: setup
 # The tests: built in the release profile (shared with `make demo`), run by cargo-nextest (test
 # binaries side by side, each test in its own process, the slowest first: .config/nextest.toml),
 # then the doc examples, then the Python package's tests against its wheel (python/tests). The
-# slowest tests are listed in docs/testing.md.
+# slowest tests are listed in docs/testing.md. LP_NUM_THREADS=0: Mesa's lavapipe (the GPU of CI)
+# runs each dispatch on the calling thread instead of handing it to a pool of its own, 20 % faster
+# with two test processes on two cores (docs/testing.md); no other device reads it.
 test: setup
-	cargo nextest run --workspace --release --no-fail-fast
+	LP_NUM_THREADS=0 cargo nextest run --workspace --release --no-fail-fast
 	cargo test --workspace --doc --release
 	scripts/python-test.sh
 
@@ -26,7 +28,7 @@ python: setup
 # The long verifications, not in CI: the GPU runs every verification case at full size, the
 # 1,000- and 10,000-disk CPU/GPU agreement runs, and `check` on all 120 thesis cases.
 verify: setup
-	GRANULAR_VERIFY=full cargo nextest run --workspace --release --no-fail-fast --run-ignored all
+	LP_NUM_THREADS=0 GRANULAR_VERIFY=full cargo nextest run --workspace --release --no-fail-fast --run-ignored all
 
 bench: setup
 	cargo run --release -p granular-cli -- bench --preset settle-10k --threads 1 --json

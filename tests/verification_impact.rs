@@ -5,7 +5,8 @@
 //! tangential restitution and spin from impulse theory for an oblique impact in gross sliding.
 //!
 //! Sizes: the full cases resolve the contact period with 2,000-4,000 steps; the short ones, which
-//! the GPU runs in CI (a download every step), with a quarter of them (500-1,000: the duration is
+//! the GPU runs in CI (a download every step; every 50 where only the restitution is asserted),
+//! with a quarter of them (500-1,000: the duration is
 //! counted in steps, so 1 % needs more than 100; the leapfrog's restitution error is O((w dt)^2)),
 //! against the same 1 % tolerances.
 
@@ -24,7 +25,7 @@ struct Impact {
 }
 
 /// Two equal disks approach head-on at relative speed 1 m/s (no gravity).
-fn two_disk_impact(backend: &mut dyn Backend, beta: f64, dt: f64) -> Impact {
+fn two_disk_impact(backend: &mut dyn Backend, beta: f64, dt: f64, stride: u64) -> Impact {
     // Series stiffness: two entities of 2 KN give KN.
     let mut state = state_with(
         quiet_params(dt),
@@ -54,19 +55,30 @@ fn two_disk_impact(backend: &mut dyn Backend, beta: f64, dt: f64) -> Impact {
         .unwrap();
     state.particles.bodies.vel[a] = Vec2::new(0.5, 0.0);
     state.particles.bodies.vel[b] = Vec2::new(-0.5, 0.0);
-    run_impact(backend, state, |s| {
-        let p = &s.particles.bodies;
-        let overlap = 2.0 * R - (p.pos[b] - p.pos[a]).norm();
-        (
-            overlap,
-            p.vel[b].x - p.vel[a].x,
-            s.particles.pebbles.force[a].norm(),
-        )
-    })
+    run_impact(
+        backend,
+        state,
+        |s| {
+            let p = &s.particles.bodies;
+            let overlap = 2.0 * R - (p.pos[b] - p.pos[a]).norm();
+            (
+                overlap,
+                p.vel[b].x - p.vel[a].x,
+                s.particles.pebbles.force[a].norm(),
+            )
+        },
+        stride,
+    )
 }
 
 /// A disk hits a fixed floor at 1 m/s (no gravity), optionally with local damping.
-fn disk_wall_impact(backend: &mut dyn Backend, beta: f64, alpha: f64, dt: f64) -> Impact {
+fn disk_wall_impact(
+    backend: &mut dyn Backend,
+    beta: f64,
+    alpha: f64,
+    dt: f64,
+    stride: u64,
+) -> Impact {
     let mut params = quiet_params(dt);
     params.damping.local = alpha;
     // The rigid floor leaves the grain's stiffness: the pair has kn = KN.
@@ -84,21 +96,29 @@ fn disk_wall_impact(backend: &mut dyn Backend, beta: f64, alpha: f64, dt: f64) -
         )
         .unwrap();
     state.particles.bodies.vel[a] = Vec2::new(0.0, -1.0);
-    run_impact(backend, state, |s| {
-        let p = &s.particles.bodies;
-        (
-            R - p.pos[a].y,
-            -p.vel[a].y,
-            s.particles.pebbles.force[a].norm(),
-        )
-    })
+    run_impact(
+        backend,
+        state,
+        |s| {
+            let p = &s.particles.bodies;
+            (
+                R - p.pos[a].y,
+                -p.vel[a].y,
+                s.particles.pebbles.force[a].norm(),
+            )
+        },
+        stride,
+    )
 }
 
-/// Steps one at a time; `probe` returns (overlap, separating velocity, contact force).
+/// Steps `stride` steps at a time (1 for the duration and the peaks; a restitution alone may
+/// take longer strides, since nothing acts on the disks once they part); `probe` returns
+/// (overlap, separating velocity, contact force).
 fn run_impact(
     backend: &mut dyn Backend,
     state: State,
     probe: impl Fn(&State) -> (f64, f64, f64),
+    stride: u64,
 ) -> Impact {
     let dt = match state.params.time_step {
         TimeStep::Fixed(dt) => dt,
@@ -109,14 +129,14 @@ fn run_impact(
     let approach = -probe(&s).1;
     let (mut steps_in_contact, mut peak_overlap, mut peak_force) = (0u64, 0.0f64, 0.0f64);
     let mut touched = false;
-    for _ in 0..200_000 {
-        backend.step(1).unwrap();
+    for _ in 0..200_000 / stride {
+        backend.step(stride).unwrap();
         backend.download(&mut s).unwrap();
         let (overlap, _, force) = probe(&s);
         // The force of this step acted over the overlap at the start of the step; count the
         // steps whose force was non-zero.
         if force > 0.0 {
-            steps_in_contact += 1;
+            steps_in_contact += stride;
             touched = true;
         } else if touched {
             break;
@@ -143,7 +163,7 @@ fn two_disk_elastic_impact_matches_the_spring_solution() {
     let period = PI * (m_eff / KN).sqrt();
     for (backend, size) in sized_backends().iter_mut() {
         let name = label(backend.as_ref(), *size);
-        let r = two_disk_impact(backend.as_mut(), 0.0, period / size.pick(2000.0, 500.0));
+        let r = two_disk_impact(backend.as_mut(), 0.0, period / size.pick(2000.0, 500.0), 1);
         let overlap = 1.0 * (m_eff / KN).sqrt();
         assert!(
             rel(r.duration, period) < 0.01,
@@ -178,7 +198,7 @@ fn disk_wall_elastic_impact_matches_the_spring_solution() {
     for (backend, size) in sized_backends().iter_mut() {
         let name = label(backend.as_ref(), *size);
         let dt = period / size.pick(2000.0, 500.0);
-        let r = disk_wall_impact(backend.as_mut(), 0.0, 0.0, dt);
+        let r = disk_wall_impact(backend.as_mut(), 0.0, 0.0, dt, 1);
         let overlap = (m / KN).sqrt();
         assert!(
             rel(r.duration, period) < 0.01,
@@ -201,13 +221,14 @@ fn viscous_dashpot_gives_the_restitution_of_its_damping_ratio() {
         for (backend, size) in sized_backends().iter_mut() {
             let name = label(backend.as_ref(), *size);
             let dt = period / size.pick(4000.0, 1000.0);
-            let r = two_disk_impact(backend.as_mut(), beta, dt);
+            // Only the restitution is asserted: 50 steps between downloads (the GPU's cost).
+            let r = two_disk_impact(backend.as_mut(), beta, dt, 50);
             assert!(
                 rel(r.restitution, expected) < 0.01,
                 "{name}: beta {beta}: e = {} vs {expected}",
                 r.restitution
             );
-            let wall = disk_wall_impact(backend.as_mut(), beta, 0.0, dt);
+            let wall = disk_wall_impact(backend.as_mut(), beta, 0.0, dt, 50);
             assert!(
                 rel(wall.restitution, expected) < 0.01,
                 "{name}: wall, beta {beta}: e = {}",
@@ -234,7 +255,7 @@ fn local_damping_gives_the_restitution_derived_from_it() {
         for (backend, size) in sized_backends().iter_mut() {
             let name = label(backend.as_ref(), *size);
             let dt = PI * (m / KN).sqrt() / size.pick(4000.0, 1000.0);
-            let r = disk_wall_impact(backend.as_mut(), 0.0, alpha, dt);
+            let r = disk_wall_impact(backend.as_mut(), 0.0, alpha, dt, 1);
             assert!(
                 rel(r.restitution, e) < 0.01,
                 "{name}: alpha {alpha}: e = {} vs {e}",

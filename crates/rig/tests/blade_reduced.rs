@@ -191,7 +191,10 @@ fn window_mean(run: &Run, h: f64) -> ToolLoad {
 fn reduced_blade_physics() {
     let t0 = std::time::Instant::now();
     let (bed, surface, bulk) = settled_bed();
-    eprintln!("bed: surface {surface:.4} m, bulk density {bulk:.1} kg/m^3");
+    eprintln!(
+        "bed: surface {surface:.4} m, bulk density {bulk:.1} kg/m^3; {:.1} s",
+        t0.elapsed().as_secs_f64()
+    );
     assert!((600.0..800.0).contains(&bulk));
     let depths = [0.08, 0.12];
     let mut drafts = Vec::new();

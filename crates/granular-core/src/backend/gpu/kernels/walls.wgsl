@@ -1,5 +1,5 @@
 // The wall stage of integrate/walls.rs on the device: the loads of every part reduced over the
-// pebbles' wall slots in a fixed tree (per workgroup, then over workgroups), the wall bodies'
+// pebbles' wall slots in a fixed order (per workgroup, then over workgroups), the wall bodies'
 // new velocities (prescribed profile, free DOFs, servo), the boundary work over the mid-step
 // velocity, the move, the world shapes of the moved elements, and the clock.
 //
@@ -11,23 +11,10 @@
 
 const MAX_PARTS: u32 = 64u;
 
-var<workgroup> part_shared: array<real, WG * NQ>;var<workgroup> uniform_count: u32;
+var<workgroup> part_shared: array<real, 2u * WG * NQ>;
+var<workgroup> uniform_count: u32;
 var<workgroup> uniform_blocks: u32;
-
-// The workgroup's sums of each thread's q in a fixed tree: the total lands in element 0.
-// (Called from uniform control flow: it holds barriers.)
-fn reduce_part_sums(lid: u32, q: array<real, NQ>) {
-    for (var a = 0u; a < NQ; a++) { part_shared[lid * NQ + a] = q[a]; }
-    workgroupBarrier();
-    for (var half = WG / 2u; half > 0u; half /= 2u) {
-        if (lid < half) {
-            for (var a = 0u; a < NQ; a++) {
-                part_shared[lid * NQ + a] += part_shared[(lid + half) * NQ + a];
-            }
-        }
-        workgroupBarrier();
-    }
-}
+var<workgroup> touched_parts: array<atomic<u32>, 2>;
 
 fn reduce_energy_sums(lid: u32, q: array<real, NE>) {
     for (var a = 0u; a < NE; a++) { energy_shared[lid * NE + a] = q[a]; }
@@ -42,41 +29,64 @@ fn reduce_energy_sums(lid: u32, q: array<real, NE>) {
     }
 }
 
+// Each workgroup's sums per part: the parts its pebbles touch are marked first (one barrier),
+// then each touched part's sums are written to shared memory (alternating between two halves,
+// so one barrier a part suffices) and summed in pebble order by NQ threads; untouched parts get
+// zeros. (Barriers are what costs on a software rasteriser: a tree per part took seven.)
 @compute @workgroup_size(WG)
 fn wall_partial(@builtin(global_invocation_id) gid: vec3<u32>,
                 @builtin(local_invocation_id) lid: vec3<u32>,
                 @builtin(workgroup_id) wid: vec3<u32>) {
-    if (lid.x == 0u) { uniform_count = simu[4]; }
+    if (lid.x == 0u) {
+        uniform_count = simu[4];
+        atomicStore(&touched_parts[0], 0u);
+        atomicStore(&touched_parts[1], 0u);
+    }
     let parts = workgroupUniformLoad(&uniform_count);
     let i = gid.x;
+    var walls = 0u;
+    if (i < simu[0]) { walls = pebu[i * PU + 3u]; }
+    for (var k = 0u; k < walls; k++) {
+        let slot = i * MAXW + k;
+        if (wall[slot * WR + 6u] == 0.0) { continue; }
+        let p = elemu[wall_elem[slot] * EU + 1u];
+        atomicOr(&touched_parts[p / 32u], 1u << (p % 32u));
+    }
+    let mask = vec2<u32>(workgroupUniformLoad(&touched_parts[0]),
+                         workgroupUniformLoad(&touched_parts[1]));
+    var half = 0u;
     for (var p = 0u; p < parts; p++) {
+        let out = (wid.x * parts + p) * NQ;
+        if ((mask[p / 32u] & (1u << (p % 32u))) == 0u) {
+            if (lid.x < NQ) { partials[out + lid.x] = 0.0; }
+            continue;
+        }
         var q: array<real, NQ>;
         for (var a = 0u; a < NQ; a++) { q[a] = 0.0; }
-        if (i < simu[0]) {
-            let walls = pebu[i * PU + 3u];
-            for (var k = 0u; k < walls; k++) {
-                let slot = i * MAXW + k;
-                let base = slot * WR;
-                let e = wall_elem[slot];
-                if (elemu[e * EU + 1u] != p || wall[base + 6u] == 0.0) { continue; }
-                let wb = elemu[e * EU] * WS;
-                let f = v2(wall[base + 2u], wall[base + 3u]);
-                let arm = v2(wall[base + 4u], wall[base + 5u]) - v2(wbody[wb], wbody[wb + 1u]);
-                q[0] += f.x;
-                q[1] += f.y;
-                q[2] += cross2(arm, f);
-                q[3] += f.x * arm.y;
-                q[4] += f.y * arm.x;
-                q[5] += wall[base + 6u];
-            }
+        for (var k = 0u; k < walls; k++) {
+            let slot = i * MAXW + k;
+            let base = slot * WR;
+            let e = wall_elem[slot];
+            if (elemu[e * EU + 1u] != p || wall[base + 6u] == 0.0) { continue; }
+            let wb = elemu[e * EU] * WS;
+            let f = v2(wall[base + 2u], wall[base + 3u]);
+            let arm = v2(wall[base + 4u], wall[base + 5u]) - v2(wbody[wb], wbody[wb + 1u]);
+            q[0] += f.x;
+            q[1] += f.y;
+            q[2] += cross2(arm, f);
+            q[3] += f.x * arm.y;
+            q[4] += f.y * arm.x;
+            q[5] += wall[base + 6u];
         }
-        reduce_part_sums(lid.x, q);
-        if (lid.x == 0u) {
-            for (var a = 0u; a < NQ; a++) {
-                partials[(wid.x * parts + p) * NQ + a] = part_shared[a];
-            }
-        }
+        let at = half * WG * NQ;
+        for (var a = 0u; a < NQ; a++) { part_shared[at + lid.x * NQ + a] = q[a]; }
         workgroupBarrier();
+        if (lid.x < NQ) {
+            var sum: real = 0.0;
+            for (var l = 0u; l < WG; l++) { sum += part_shared[at + l * NQ + lid.x]; }
+            partials[out + lid.x] = sum;
+        }
+        half = 1u - half;
     }
 }
 
@@ -151,19 +161,14 @@ fn wall_final(@builtin(local_invocation_id) lid: vec3<u32>) {
     if (lid.x == 0u) { uniform_count = simu[4]; uniform_blocks = simu[9]; }
     let parts = workgroupUniformLoad(&uniform_count);
     let blocks = workgroupUniformLoad(&uniform_blocks);
-    for (var p = 0u; p < parts; p++) {
-        var q: array<real, NQ>;
-        for (var a = 0u; a < NQ; a++) { q[a] = 0.0; }
-        for (var w = lid.x; w < blocks; w += WG) {
-            for (var a = 0u; a < NQ; a++) { q[a] += partials[(w * parts + p) * NQ + a]; }
-        }
-        reduce_part_sums(lid.x, q);
-        if (lid.x == 0u) {
-            for (var a = 0u; a < NQ; a++) { totals[p * NQ + a] = part_shared[a]; }
-        }
-        workgroupBarrier();
+    // Each part's sums over the workgroups, one sum per thread, in workgroup order.
+    for (var t = lid.x; t < parts * NQ; t += WG) {
+        var sum: real = 0.0;
+        for (var w = 0u; w < blocks; w++) { sum += partials[w * parts * NQ + t]; }
+        totals[t] = sum;
     }
     storageBarrier();
+    workgroupBarrier();
     if (lid.x == 0u) {
         let dt = sim[0];
         // The clock: upload time plus steps times dt (exact in f32 too, where adding dt to a
