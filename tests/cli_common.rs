@@ -87,16 +87,20 @@ pub fn run_scenario(file: &str, out: &Path, extra: &[&str]) -> Output {
     run(&args)
 }
 
-/// A fresh scratch directory under the target directory.
-pub fn scratch(name: &str) -> PathBuf {
+/// The path of a scratch directory under the target directory (not created).
+pub fn scratch_path(name: &str) -> PathBuf {
     let exe = std::env::current_exe().unwrap();
-    let dir = exe
-        .parent()
+    exe.parent()
         .unwrap()
         .parent()
         .unwrap()
         .join("cli-tests")
-        .join(name);
+        .join(name)
+}
+
+/// A fresh scratch directory under the target directory.
+pub fn scratch(name: &str) -> PathBuf {
+    let dir = scratch_path(name);
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     dir

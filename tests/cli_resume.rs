@@ -15,13 +15,35 @@ const SCENARIO: &str = "tests/good/resume_bed.toml";
 fn reference() -> &'static (String, serde_json::Value) {
     static R: std::sync::OnceLock<(String, serde_json::Value)> = std::sync::OnceLock::new();
     R.get_or_init(|| {
-        // One reference per process: cargo-nextest runs each test in its own process, side by
-        // side, and a shared directory would be removed under a run still writing it.
-        let out = scratch(&format!("resume-reference-{}", std::process::id())).join("run");
-        let o = run(&["run", SCENARIO, "--out", out.to_str().unwrap(), "--quiet"]);
+        // One reference run per build of the binary and version of the scenario, shared by the
+        // test processes (cargo-nextest runs each test in its own process, side by side): each
+        // process that finds none runs its own in a directory of its own and renames it into
+        // place when complete; a rename that loses the race leaves the winner's untouched, and
+        // the loser reads its own. A shared directory is never written once it exists.
+        let shared = scratch_path(&format!("resume-reference-{}", build_key()));
+        if shared.join("summary.json").exists() {
+            return read(&shared);
+        }
+        let mine = scratch(&format!("resume-reference-{}", std::process::id())).join("run");
+        let o = run(&["run", SCENARIO, "--out", mine.to_str().unwrap(), "--quiet"]);
         assert_eq!(o.status.code(), Some(0), "{}", text(&o));
-        read(&out)
+        match std::fs::rename(&mine, &shared) {
+            Ok(()) => read(&shared),
+            Err(_) => read(&mine),
+        }
     })
+}
+
+/// The binary's size and modification time and the scenario's bytes, hashed: a new build or an
+/// edited scenario makes a new reference.
+fn build_key() -> String {
+    use std::hash::{Hash, Hasher};
+    let meta = std::fs::metadata(granular()).unwrap();
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    meta.len().hash(&mut h);
+    meta.modified().unwrap().hash(&mut h);
+    std::fs::read(root().join(SCENARIO)).unwrap().hash(&mut h);
+    format!("{:016x}", h.finish())
 }
 
 fn read(dir: &Path) -> (String, serde_json::Value) {
