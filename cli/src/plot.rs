@@ -90,14 +90,33 @@ fn ensure_font() -> Result<(), PlotError> {
     .map_err(PlotError::NoFont)
 }
 
-/// The temporary name a plot is drawn to before it is renamed to `path` (the encoder picks the
-/// format from the extension: it keeps ".png").
+/// The temporary name a plot is written to before it is renamed to `path`.
 fn temporary_of(path: &Path) -> PathBuf {
     let fname = path
         .file_name()
         .map(|f| f.to_string_lossy().into_owned())
         .unwrap_or_default();
     path.with_file_name(format!(".{fname}.tmp.png"))
+}
+
+/// Encodes an RGB picture as a PNG file (the `png` crate directly: plotters' own encoder pulls in
+/// the whole `image` crate, JPEG decoder included, for this one call).
+fn write_png(path: &Path, rgb: &[u8], (w, h): (u32, u32)) -> Result<(), PlotError> {
+    let io = |err: std::io::Error| PlotError::Io {
+        path: path.display().to_string(),
+        err,
+    };
+    let encoding = |e: png::EncodingError| match e {
+        png::EncodingError::IoError(err) => io(err),
+        other => PlotError::Draw(other.to_string()),
+    };
+    let file = std::fs::File::create(path).map_err(io)?;
+    let mut encoder = png::Encoder::new(std::io::BufWriter::new(file), w, h);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    let mut writer = encoder.write_header().map_err(encoding)?;
+    writer.write_image_data(rgb).map_err(encoding)?;
+    writer.finish().map_err(encoding)
 }
 
 /// `result`, with the plot's temporary file removed when it is an error (a full disk must not
@@ -162,8 +181,10 @@ fn draw_line_plot(
     let (y0, y1) = pad(y0, y1);
     let tmp = temporary_of(path);
     let draw = |e: &dyn std::fmt::Display| PlotError::Draw(e.to_string());
+    let size = (1000, 700);
+    let mut pixels = vec![0u8; 3 * size.0 as usize * size.1 as usize];
     {
-        let root = BitMapBackend::new(&tmp, (1000, 700)).into_drawing_area();
+        let root = BitMapBackend::with_buffer(&mut pixels, size).into_drawing_area();
         root.fill(&WHITE).map_err(|e| draw(&e))?;
         let mut chart = ChartBuilder::on(&root)
             .caption(title, ("sans-serif", 26))
@@ -209,6 +230,7 @@ fn draw_line_plot(
         }
         root.present().map_err(|e| draw(&e))?;
     }
+    write_png(&tmp, &pixels, size)?;
     std::fs::rename(&tmp, path).map_err(|err| PlotError::Io {
         path: path.display().to_string(),
         err,
@@ -262,8 +284,9 @@ fn draw_scene_plot(
     let tmp = temporary_of(path);
     let draw = |e: &dyn std::fmt::Display| PlotError::Draw(e.to_string());
     let rgb = |c: (u8, u8, u8)| RGBColor(c.0, c.1, c.2);
+    let mut pixels = vec![0u8; 3 * w as usize * h as usize];
     {
-        let root = BitMapBackend::new(&tmp, (w, h)).into_drawing_area();
+        let root = BitMapBackend::with_buffer(&mut pixels, (w, h)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| draw(&e))?;
         let mut chart = ChartBuilder::on(&root)
             .caption(title, ("sans-serif", 22))
@@ -356,8 +379,42 @@ fn draw_scene_plot(
         }
         root.present().map_err(|e| draw(&e))?;
     }
+    write_png(&tmp, &pixels, (w, h))?;
     std::fs::rename(&tmp, path).map_err(|err| PlotError::Io {
         path: path.display().to_string(),
         err,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The PNG written decodes to the drawn picture: its size, a white background, and the
+    /// series' colour on the line (a regression test for the encoder, now the `png` crate's).
+    #[test]
+    fn line_plot_writes_a_png_that_decodes_to_the_picture() {
+        let dir = std::env::temp_dir().join(format!("granular-plot-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("line.png");
+        let series = [Series {
+            label: String::new(),
+            points: (0..=100)
+                .map(|k| (k as f64, (k as f64 / 10.0).sin()))
+                .collect(),
+            color: (200, 0, 0),
+        }];
+        line_plot(&path, "test", "x", "y", &series).unwrap();
+        let decoder = png::Decoder::new(std::fs::File::open(&path).unwrap());
+        let mut reader = decoder.read_info().unwrap();
+        let mut pixels = vec![0; reader.output_buffer_size()];
+        let info = reader.next_frame(&mut pixels).unwrap();
+        assert_eq!((info.width, info.height), (1000, 700));
+        assert_eq!(info.color_type, png::ColorType::Rgb);
+        assert_eq!(&pixels[..3], &[255, 255, 255], "white background");
+        let red = pixels.chunks(3).filter(|p| p == &[200, 0, 0]).count();
+        assert!(red > 500, "{red} pixels of the series' colour");
+        assert!(!dir.join(".line.png.tmp.png").exists(), "temporary left");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }
