@@ -2,10 +2,7 @@
 //! a small sample against what its physics demands, the suite's determinism over worker counts,
 //! and bad lab input.
 
-#[path = "cli_common.rs"]
-mod cli_common;
-
-use cli_common::{run, scratch, text};
+use crate::cli_common::{run, scratch, text};
 use granular::lab::{self, fit, material, oedometer, run::run_lab, shear_box};
 
 /// The small corn of these tests: the thesis's simulated corn (materials/corn.toml) in boxes a

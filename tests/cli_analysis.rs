@@ -13,9 +13,7 @@
 //! * the constant-depth mode (`[constant_depth]`): the heap is removed, the draft levels off
 //!   while the heaped one keeps rising, and the ledger closes with `energy.removed`.
 
-#[path = "cli_common.rs"]
-mod common;
-use common::*;
+use crate::cli_common::*;
 use serde_json::Value;
 use std::path::Path;
 

@@ -2,9 +2,7 @@
 //! file exits 2 with its expected message (first line `# expect: ...`), at FILE:LINE:COL, and
 //! never panics.
 
-#[path = "cli_common.rs"]
-mod common;
-use common::*;
+use crate::cli_common::*;
 
 fn toml_files(dir: &str) -> Vec<std::path::PathBuf> {
     let mut v: Vec<_> = std::fs::read_dir(root().join(dir))

@@ -2,9 +2,7 @@
 //! back with Python's h5py and the `.vtp` frames with VTK's own XML reader, and checked against
 //! `series.csv` and `summary.json` (tests/python/check_run.py); `granular inspect` reports it.
 
-#[path = "cli_common.rs"]
-mod common;
-use common::*;
+use crate::cli_common::*;
 use std::process::Command;
 
 #[test]

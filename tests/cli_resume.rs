@@ -3,9 +3,7 @@
 //! continues, and the result is bitwise the same as an
 //! uninterrupted run: the same series.csv bytes, state hash and energies.
 
-#[path = "cli_common.rs"]
-mod common;
-use common::*;
+use crate::cli_common::*;
 use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};

@@ -4,8 +4,7 @@
 //! library; issue 17). A hash that changes is a behaviour change: intended ones are recorded
 //! again with `GRANULAR_RECORD=1` and said so in the commit.
 
-mod cli_common;
-use cli_common::*;
+use crate::cli_common::*;
 
 /// The scenarios that run in a few seconds each.
 const FAST: [&str; 9] = [
