@@ -8,7 +8,7 @@
 
 use crate::output::{self, Frame};
 use crate::plot::{line_plot, palette, scene_plot, Layer, Series};
-use crate::scenario::{self, Scenario, ToolKind};
+use crate::scenario::{self, Scenario, ToolKind, TransducerMethodName};
 pub use granular::samples::{capture, displacement_of, resolve, AnalysisSnapshot, Resolved};
 use granular_core::math::Vec2;
 use granular_core::state::State;
@@ -645,10 +645,9 @@ fn transducer(
         t.filter_time_constant = Some(ts.filter_time_constant);
     }
     t.bearing_friction = ts.bearing_friction;
-    let method = if ts.method == "first" {
-        Method::First
-    } else {
-        Method::Second
+    let method = match ts.method {
+        TransducerMethodName::First => Method::First,
+        TransducerMethodName::Second => Method::Second,
     };
     let loads: Vec<ToolLoad> = rows
         .iter()

@@ -11,7 +11,7 @@
 use crate::output;
 use crate::plot::{line_plot, palette, Series};
 use crate::runner::load_scenario;
-use crate::scenario::{BladeSection, Scenario};
+use crate::scenario::{ArmName, BladeSection, Scenario};
 use crate::CliError;
 use soil_mech::{Method, SoilParams};
 use std::path::{Path, PathBuf};
@@ -498,7 +498,7 @@ fn compare_bucket(
         total_energy: ew,
         x_fill,
         beta_deg: beta.max(0.0),
-        wb: if b.arm == "prescribed" {
+        wb: if b.arm == ArmName::Prescribed {
             0.0
         } else {
             b.weight.unwrap_or(0.0)

@@ -6,12 +6,12 @@
 use crate::build;
 use crate::output;
 use crate::run_lock::{RunLock, LOCK_FILE};
-use crate::scenario;
+use crate::scenario::{self, ArmName, Named, StageType};
 use crate::stepper::Stepper;
 use crate::CliError;
 pub use granular::run::{
-    check_backend, initial_state, load_scenario, load_scenario_with, read_checkpoint,
-    scenario_backend, Progress, RemovalLog, StageLog,
+    check_backend, initial_state, load_scenario, load_scenario_with, read_checkpoint, Progress,
+    RemovalLog, StageLog,
 };
 use granular::run::{Advance, Observer, Run, View};
 use std::path::{Path, PathBuf};
@@ -82,12 +82,11 @@ pub struct ResumeArgs {
 pub fn check(args: &CheckArgs) -> Result<(), CliError> {
     let (s, text) = load_scenario_with(&args.file, &args.set)?;
     let file = args.file.display().to_string();
-    scenario_backend(&s, &text, &file)?;
     let state = initial_state(&s, &text, &file)?;
     let mut cpu = Stepper::new(
-        &s.simulation.backend,
+        s.simulation.backend.name(),
         s.simulation.threads,
-        &s.simulation.precision,
+        s.simulation.precision.name(),
     )?;
     cpu.upload(&state)
         .map_err(|e| CliError::Input(format!("{file}: {e}")))?;
@@ -137,7 +136,14 @@ pub fn check(args: &CheckArgs) -> Result<(), CliError> {
     );
     for w in &s.walls {
         let motion = if !w.free.is_empty() {
-            format!("dynamic (free {})", w.free.join(", "))
+            format!(
+                "dynamic (free {})",
+                w.free
+                    .iter()
+                    .map(|f| f.name())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
         } else if w.profile.is_some() {
             "piecewise-linear velocity".into()
         } else if let Some(v) = w.velocity {
@@ -165,7 +171,7 @@ pub fn check(args: &CheckArgs) -> Result<(), CliError> {
         );
     }
     for b in &s.buckets {
-        let arm = if b.arm == "prescribed" {
+        let arm = if b.arm == ArmName::Prescribed {
             "prescribed arm".to_string()
         } else {
             format!(
@@ -189,8 +195,8 @@ pub fn check(args: &CheckArgs) -> Result<(), CliError> {
     let mut lo = 0u64;
     let mut hi = 0u64;
     for st in &s.stages {
-        let (a, b, what) = match st.kind.as_str() {
-            "settle" => (
+        let (a, b, what) = match st.kind {
+            StageType::Settle => (
                 st.check_every.max(st.min_steps.unwrap_or(0)),
                 st.max_steps.unwrap_or(0),
                 format!(
@@ -199,7 +205,7 @@ pub fn check(args: &CheckArgs) -> Result<(), CliError> {
                     st.max_steps.unwrap_or(0)
                 ),
             ),
-            _ => {
+            StageType::Run => {
                 let steps = st
                     .steps
                     .unwrap_or_else(|| (st.duration.unwrap_or(0.0) / dt).ceil() as u64);
@@ -568,18 +574,17 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
 pub fn run_with(args: &RunArgs, hooks: &RunHooks) -> Result<PathBuf, CliError> {
     let (s, text) = load_scenario_with(&args.file, &args.set)?;
     let file = args.file.display().to_string();
-    match &args.backend {
-        Some(b) => check_backend(b)?,
-        None => scenario_backend(&s, &text, &file)?,
+    if let Some(b) = &args.backend {
+        check_backend(b)?;
     }
     let backend = args
         .backend
         .clone()
-        .unwrap_or_else(|| s.simulation.backend.clone());
+        .unwrap_or_else(|| s.simulation.backend.name().to_string());
     let precision = args
         .precision
         .clone()
-        .unwrap_or_else(|| s.simulation.precision.clone());
+        .unwrap_or_else(|| s.simulation.precision.name().to_string());
     let dir = args
         .out
         .clone()
@@ -697,16 +702,15 @@ pub fn resume(args: &ResumeArgs) -> Result<(), CliError> {
     remove_stale_temporaries(&args.dir);
     let (step, stage) = (state.step, p.stage);
     let threads = args.threads.unwrap_or(s.simulation.threads);
-    let (backend, precision) = (s.simulation.backend.clone(), s.simulation.precision.clone());
+    let (backend, precision) = (s.simulation.backend.name(), s.simulation.precision.name());
     let stages = s.stages.len();
-    let run =
-        Run::resume(s, text, p, state, &backend, threads, &precision).map_err(|e| match e {
-            CliError::Input(m) => CliError::Input(format!(
-                "{}: {m}",
-                args.dir.join("checkpoint.bin").display()
-            )),
-            other => other,
-        })?;
+    let run = Run::resume(s, text, p, state, backend, threads, precision).map_err(|e| match e {
+        CliError::Input(m) => CliError::Input(format!(
+            "{}: {m}",
+            args.dir.join("checkpoint.bin").display()
+        )),
+        other => other,
+    })?;
     if !args.quiet {
         eprintln!(
             "resuming {} at step {step} (stage {} of {stages})",

@@ -1,7 +1,10 @@
 //! Turns a validated scenario into an engine [`State`]: materials and pairs, walls, particles.
 //! Errors of the engine while building are reported at the scenario entry being built.
 
-use crate::scenario::{self, root, KeyPath, Scenario, SizeSpec};
+use crate::scenario::{
+    self, root, ArmName, Axis, DistributionName, Dof, ElementType, FillMethod, KeyPath,
+    MassModelName, Named, Scenario, SizeSpec,
+};
 use granular_core::body::ClumpTemplate;
 use granular_core::contact::{LawKind, Material, MaterialTable, PairOverride};
 use granular_core::generate::{lattice_fill, rain_fill, Grain, RainFill, SizeDistribution};
@@ -23,14 +26,14 @@ fn v2(p: [f64; 2]) -> Vec2 {
 
 /// The engine's size distribution.
 pub fn distribution(s: &SizeSpec) -> SizeDistribution {
-    match s.distribution.as_str() {
-        "normal" => SizeDistribution::Normal {
+    match s.distribution {
+        DistributionName::Normal => SizeDistribution::Normal {
             mean: s.mean.unwrap_or(0.5 * (s.min + s.max)),
             std_dev: s.std_dev.unwrap_or(0.0),
             min: s.min,
             max: s.max,
         },
-        _ => SizeDistribution::Uniform {
+        DistributionName::Uniform => SizeDistribution::Uniform {
             min: s.min,
             max: s.max,
         },
@@ -39,21 +42,21 @@ pub fn distribution(s: &SizeSpec) -> SizeDistribution {
 
 /// Mean of a size distribution (of the truncated normal: the untruncated mean, clamped).
 fn mean_of(s: &SizeSpec) -> f64 {
-    match s.distribution.as_str() {
-        "normal" => s.mean.unwrap_or(0.5 * (s.min + s.max)),
-        _ => 0.5 * (s.min + s.max),
+    match s.distribution {
+        DistributionName::Normal => s.mean.unwrap_or(0.5 * (s.min + s.max)),
+        DistributionName::Uniform => 0.5 * (s.min + s.max),
     }
 }
 
 /// Mean square of a size distribution (for the area of a grain).
 fn mean_square(s: &SizeSpec) -> f64 {
-    match s.distribution.as_str() {
-        "normal" => {
+    match s.distribution {
+        DistributionName::Normal => {
             let m = mean_of(s);
             let sd = s.std_dev.unwrap_or(0.0);
             m * m + sd * sd
         }
-        _ => (s.min * s.min + s.min * s.max + s.max * s.max) / 3.0,
+        DistributionName::Uniform => (s.min * s.min + s.min * s.max + s.max * s.max) / 3.0,
     }
 }
 
@@ -73,7 +76,7 @@ pub fn template(s: &Scenario, name: &str) -> Option<ClumpTemplate> {
 /// The outlines a `[[particles]]` entry's rained grains keep out of: the blades' (a lattice
 /// region may not overlap a tool at all, and a bucket's plates are walls the rain clears).
 fn rain_keep_out(s: &Scenario, index: usize) -> Vec<Vec<Vec2>> {
-    if s.particles[index].method == "lattice" {
+    if s.particles[index].method == FillMethod::Lattice {
         return Vec::new();
     }
     s.blades
@@ -200,8 +203,7 @@ pub fn build_state(s: &Scenario) -> std::result::Result<State, BuildError> {
         .materials
         .iter()
         .map(|m| {
-            let law = LawKind::from_name(&m.law).expect("a registered law (validated)");
-            let mut out = match law {
+            let mut out = match m.law {
                 LawKind::HertzMindlin => Material::hertz(
                     &m.name,
                     m.density.unwrap_or(0.0),
@@ -262,12 +264,11 @@ pub fn build_state(s: &Scenario) -> std::result::Result<State, BuildError> {
             local: sim.local_damping,
             viscous_rate: sim.viscous_damping_rate,
         },
-        mass_model: if sim.mass_model == "sphere" {
-            MassModel::Sphere
-        } else {
-            MassModel::Disk {
+        mass_model: match sim.mass_model {
+            MassModelName::Sphere => MassModel::Sphere,
+            MassModelName::Disk => MassModel::Disk {
                 thickness: sim.thickness,
-            }
+            },
         },
         time_step_interval: sim.time_step_interval,
         track_energy: sim.track_energy,
@@ -281,10 +282,10 @@ pub fn build_state(s: &Scenario) -> std::result::Result<State, BuildError> {
             ..Default::default()
         };
         for f in &w.free {
-            match f.as_str() {
-                "x" => motion.x = DofMode::Free,
-                "y" => motion.y = DofMode::Free,
-                _ => motion.rotation = DofMode::Free,
+            match f {
+                Dof::X => motion.x = DofMode::Free,
+                Dof::Y => motion.y = DofMode::Free,
+                Dof::Rotation => motion.rotation = DofMode::Free,
             }
         }
         if let Some(sv) = &w.servo {
@@ -296,10 +297,9 @@ pub fn build_state(s: &Scenario) -> std::result::Result<State, BuildError> {
                 relaxation: sv.relaxation,
                 max_speed: sv.max_speed,
             });
-            if sv.axis == "x" {
-                motion.x = servo;
-            } else {
-                motion.y = servo;
+            match sv.axis {
+                Axis::X => motion.x = servo,
+                Axis::Y => motion.y = servo,
             }
         }
         let body = state
@@ -325,9 +325,9 @@ pub fn build_state(s: &Scenario) -> std::result::Result<State, BuildError> {
                 .materials
                 .id(&e.material)
                 .map_err(at(p.k("material")))?;
-            let part = e.part.clone().unwrap_or_else(|| e.kind.clone());
-            let res = match e.kind.as_str() {
-                "segment" => state
+            let part = e.part.clone().unwrap_or_else(|| e.kind.name().to_string());
+            let res = match e.kind {
+                ElementType::Segment => state
                     .walls
                     .add_segment(
                         body,
@@ -338,7 +338,7 @@ pub fn build_state(s: &Scenario) -> std::result::Result<State, BuildError> {
                         e.two_sided,
                     )
                     .map(|_| ()),
-                "arc" => state
+                ElementType::Arc => state
                     .walls
                     .add_arc(
                         body,
@@ -352,7 +352,7 @@ pub fn build_state(s: &Scenario) -> std::result::Result<State, BuildError> {
                         e.two_sided,
                     )
                     .map(|_| ()),
-                "polyline" => {
+                ElementType::Polyline => {
                     let pts: Vec<Vec2> = e
                         .points
                         .as_ref()
@@ -370,7 +370,7 @@ pub fn build_state(s: &Scenario) -> std::result::Result<State, BuildError> {
                         )
                         .map(|_| ())
                 }
-                _ => state
+                ElementType::Box => state
                     .walls
                     .add_box(
                         body,
@@ -391,7 +391,7 @@ pub fn build_state(s: &Scenario) -> std::result::Result<State, BuildError> {
         let p = root("particles").i(i);
         let seed = g.seed.unwrap_or(sim.seed.wrapping_add(i as u64));
         let count = grain_count(s, i);
-        if g.method == "lattice" {
+        if g.method == FillMethod::Lattice {
             let r = g.radius.as_ref().expect("validated");
             lattice_fill(
                 &mut state,
@@ -486,7 +486,7 @@ fn add_tools(s: &Scenario, state: &mut State) -> std::result::Result<(), BuildEr
             .id(&b.material)
             .map_err(at(p.k("material")))?;
         let prof = profile(b.velocity, b.profile.as_ref(), 0.0);
-        let arm = if b.arm == "prescribed" {
+        let arm = if b.arm == ArmName::Prescribed {
             rig::geometry::BucketArm::Prescribed(prof)
         } else {
             let weight = b.weight.unwrap_or(0.0);

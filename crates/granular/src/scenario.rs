@@ -10,6 +10,12 @@ use granular_core::contact::LawKind;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
+pub mod names;
+pub use names::{
+    ArmName, Axis, BackendName, DistributionName, Dof, ElementType, FillMethod, MassModelName,
+    Named, PrecisionName, Recorded, StageType, TransducerMethodName, VerticalStressName,
+};
+
 /// The scenario-file format version this build reads.
 pub const FORMAT_VERSION: u32 = 1;
 
@@ -93,10 +99,10 @@ pub struct Simulation {
     pub rig_tilt_deg: Option<f64>,
     /// Base random seed.
     pub seed: u64,
-    /// Backend name: "cpu" or "gpu".
-    pub backend: String,
+    /// Backend: "cpu" or "gpu".
+    pub backend: BackendName,
     /// Device precision of the GPU backend: "f32" or "f64" (adapters with SHADER_F64).
-    pub precision: String,
+    pub precision: PrecisionName,
     /// Worker threads (0: one per core).
     pub threads: usize,
     /// Neighbour-list skin [m] (default: 0.2 x the largest grain radius).
@@ -104,7 +110,7 @@ pub struct Simulation {
     /// Disk thickness for the mass model [m].
     pub thickness: f64,
     /// "disk" (cylinder of `thickness`) or "sphere".
-    pub mass_model: String,
+    pub mass_model: MassModelName,
     /// PFC local damping coefficient [0, 1).
     pub local_damping: f64,
     /// Mass-proportional viscous damping rate [1/s].
@@ -135,12 +141,12 @@ impl Default for Simulation {
             gravity_magnitude: 9.81,
             rig_tilt_deg: None,
             seed: 1,
-            backend: "cpu".into(),
-            precision: "f32".into(),
+            backend: BackendName::Cpu,
+            precision: PrecisionName::F32,
             threads: 1,
             skin: None,
             thickness: 1.0,
-            mass_model: "disk".into(),
+            mass_model: MassModelName::Disk,
             local_damping: 0.7,
             viscous_damping_rate: 0.0,
             allow_unstable_time_step: false,
@@ -160,9 +166,9 @@ pub struct MaterialSpec {
     pub name: String,
     /// Particle density [kg/m^3] (not for rigid wall materials).
     pub density: Option<f64>,
-    /// "linear" or "hertz_mindlin".
-    #[serde(default = "default_law")]
-    pub law: String,
+    /// A law of the core's registry: "linear" or "hertz_mindlin".
+    #[serde(default, with = "names")]
+    pub law: LawKind,
     /// Linear: normal stiffness [N/m].
     pub kn: Option<f64>,
     /// Linear: shear stiffness [N/m].
@@ -186,10 +192,6 @@ pub struct MaterialSpec {
     /// A wall material.
     #[serde(default)]
     pub rigid: bool,
-}
-
-fn default_law() -> String {
-    "linear".into()
 }
 
 /// `[[pairs]]`.
@@ -229,7 +231,7 @@ pub struct ClumpSpec {
 pub struct SizeSpec {
     /// "uniform" or "normal".
     #[serde(default = "default_distribution")]
-    pub distribution: String,
+    pub distribution: DistributionName,
     /// Smallest value.
     pub min: f64,
     /// Largest value.
@@ -240,8 +242,8 @@ pub struct SizeSpec {
     pub std_dev: Option<f64>,
 }
 
-fn default_distribution() -> String {
-    "uniform".into()
+fn default_distribution() -> DistributionName {
+    DistributionName::Uniform
 }
 
 /// `[[particles]]`: one generation request.
@@ -252,7 +254,7 @@ pub struct ParticleSpec {
     pub material: String,
     /// "rain" (random non-overlapping placement) or "lattice".
     #[serde(default = "default_method")]
-    pub method: String,
+    pub method: FillMethod,
     /// Region `[[x0, y0], [x1, y1]]` [m] (lattice: x0..x1 across, rows upward from y0 + 1.5 spacing).
     pub region: [[f64; 2]; 2],
     /// Number of grains.
@@ -277,8 +279,8 @@ pub struct ParticleSpec {
     pub jitter: f64,
 }
 
-fn default_method() -> String {
-    "rain".into()
+fn default_method() -> FillMethod {
+    FillMethod::Rain
 }
 fn default_attempts() -> usize {
     2000
@@ -299,7 +301,7 @@ pub struct WallSpec {
     pub profile: Option<Vec<[f64; 4]>>,
     /// Free degrees of freedom: any of "x", "y", "rotation".
     #[serde(default)]
-    pub free: Vec<String>,
+    pub free: Vec<Dof>,
     /// Mass [kg] (bodies with free degrees of freedom).
     pub mass: Option<f64>,
     /// Moment of inertia about the reference point [kg m^2].
@@ -323,7 +325,7 @@ pub struct WallSpec {
 #[serde(deny_unknown_fields)]
 pub struct ServoSpec {
     /// "x" or "y".
-    pub axis: String,
+    pub axis: Axis,
     /// Target compressive stress [Pa].
     pub target_stress: f64,
     /// Loaded length of the wall [m] (stress = force / (length x thickness)).
@@ -347,7 +349,7 @@ fn default_relaxation() -> f64 {
 pub struct ElementSpec {
     /// "segment", "arc", "polyline" or "box".
     #[serde(rename = "type")]
-    pub kind: String,
+    pub kind: ElementType,
     /// Part name (loads are reported per part); boxes name theirs left/floor/right/top.
     pub part: Option<String>,
     /// Wall material.
@@ -461,7 +463,7 @@ pub struct BucketSection {
     pub transducer_point: Option<[f64; 2]>,
     /// "free_vertical" (x prescribed, y free under Wb) or "prescribed".
     #[serde(default = "default_arm")]
-    pub arm: String,
+    pub arm: ArmName,
     /// Free arm: the weight Wb hung on the arm [N], acting along gravity.
     pub weight: Option<f64>,
     /// Free arm: the moving mass [kg] (default Wb / 9.81).
@@ -472,8 +474,8 @@ pub struct BucketSection {
     pub profile: Option<Vec<[f64; 4]>>,
 }
 
-fn default_arm() -> String {
-    "free_vertical".into()
+fn default_arm() -> ArmName {
+    ArmName::FreeVertical
 }
 
 /// `[compare]`: what `granular compare` needs beyond the blade itself (or, in a scenario with
@@ -579,7 +581,7 @@ pub struct TransducerSpec {
     /// Time constant of the amplifier's first-order low-pass [s] (0: none).
     pub filter_time_constant: f64,
     /// "first" (Fn from the normal-force bridge) or "second" (Fn from the trolley arms' Fx).
-    pub method: String,
+    pub method: TransducerMethodName,
     /// Bearing friction of the trolley [N] (cancelled by the zeroing).
     pub bearing_friction: f64,
 }
@@ -590,7 +592,7 @@ impl Default for TransducerSpec {
             strain_noise: 0.0,
             seed: 1,
             filter_time_constant: 0.0,
-            method: "second".into(),
+            method: TransducerMethodName::Second,
             bearing_friction: 0.0,
         }
     }
@@ -610,7 +612,7 @@ pub struct SideFrictionSpec {
     pub solid_fraction: f64,
     /// "janssen" (default), "overburden" or "measured" (PFC average stress in cells).
     #[serde(default = "default_vertical_stress")]
-    pub vertical_stress: String,
+    pub vertical_stress: VerticalStressName,
     /// Column width (janssen, overburden) or cell size (measured) [m] (default 0.02).
     #[serde(default = "default_column_width")]
     pub column_width: f64,
@@ -669,7 +671,7 @@ impl ConstantDepthSpec {
     pub fn first_stage(&self, s: &Scenario) -> Option<usize> {
         match &self.from_stage {
             Some(name) => s.stages.iter().position(|x| &x.name == name),
-            None => s.stages.iter().position(|x| x.kind == "run"),
+            None => s.stages.iter().position(|x| x.kind == StageType::Run),
         }
     }
 }
@@ -677,8 +679,8 @@ impl ConstantDepthSpec {
 fn default_side_solid_fraction() -> f64 {
     0.82
 }
-fn default_vertical_stress() -> String {
-    "janssen".into()
+fn default_vertical_stress() -> VerticalStressName {
+    VerticalStressName::Janssen
 }
 fn default_column_width() -> f64 {
     0.02
@@ -703,7 +705,7 @@ pub struct MeasurementSpec {
     /// Circle radius [m].
     pub radius: Option<f64>,
     /// Any of "porosity", "coordination", "stress".
-    pub record: Vec<String>,
+    pub record: Vec<Recorded>,
 }
 
 /// `[[stages]]`.
@@ -714,7 +716,7 @@ pub struct StageSpec {
     pub name: String,
     /// "settle" (cycle to equilibrium) or "run" (a duration or a number of steps).
     #[serde(rename = "type")]
-    pub kind: String,
+    pub kind: StageType,
     /// Run: simulated duration [s].
     pub duration: Option<f64>,
     /// Run: number of steps.
@@ -891,6 +893,62 @@ pub fn locate(text: &str, path: &KeyPath) -> Option<std::ops::Range<usize>> {
     locate_in_table(doc.as_table(), &path.0, None)
 }
 
+/// The path of the deepest key or value whose span holds byte `at` (the key of a serde error,
+/// which has a span only); None when the text does not parse or `at` is outside every key.
+pub fn path_at(text: &str, at: usize) -> Option<KeyPath> {
+    let doc = toml_edit::ImDocument::parse(text).ok()?;
+    path_in_table(doc.as_table(), at, &KeyPath::default())
+}
+
+fn holds(span: Option<std::ops::Range<usize>>, at: usize) -> bool {
+    span.is_some_and(|s| s.contains(&at))
+}
+
+fn path_in_table(t: &toml_edit::Table, at: usize, here: &KeyPath) -> Option<KeyPath> {
+    for (name, _) in t.iter() {
+        let Some((key, item)) = t.get_key_value(name) else {
+            continue;
+        };
+        let path = here.k(name);
+        let found = match item {
+            toml_edit::Item::Value(v) => path_in_value(v, at, &path),
+            toml_edit::Item::Table(t2) => {
+                path_in_table(t2, at, &path).or_else(|| holds(t2.span(), at).then(|| path.clone()))
+            }
+            toml_edit::Item::ArrayOfTables(a) => a.iter().enumerate().find_map(|(i, t2)| {
+                let element = path.i(i);
+                path_in_table(t2, at, &element).or_else(|| holds(t2.span(), at).then_some(element))
+            }),
+            toml_edit::Item::None => None,
+        };
+        if found.is_some() {
+            return found;
+        }
+        if holds(key.span(), at) {
+            return Some(path);
+        }
+    }
+    None
+}
+
+fn path_in_value(v: &toml_edit::Value, at: usize, here: &KeyPath) -> Option<KeyPath> {
+    let inner = match v {
+        toml_edit::Value::Array(a) => a
+            .iter()
+            .enumerate()
+            .find_map(|(i, e)| path_in_value(e, at, &here.i(i))),
+        toml_edit::Value::InlineTable(t) => t.iter().find_map(|(name, _)| {
+            let (key, e) = t.get_key_value(name)?;
+            let path = here.k(name);
+            e.as_value()
+                .and_then(|e| path_in_value(e, at, &path))
+                .or_else(|| holds(key.span(), at).then_some(path))
+        }),
+        _ => None,
+    };
+    inner.or_else(|| holds(v.span(), at).then(|| here.clone()))
+}
+
 fn locate_in_table(
     t: &toml_edit::Table,
     rest: &[Seg],
@@ -950,21 +1008,31 @@ fn locate_in_value(
     }
 }
 
+/// A [`ScenarioError`] for an error of serde (syntax, unknown keys, types, names), located at
+/// its span and, since serde's messages carry a span but not the key, prefixed by the key's path
+/// as validation's are (`simulation.backend: "tpu" is not known: expected one of cpu, gpu`).
+pub fn serde_error(file: &str, text: &str, e: &toml::de::Error) -> ScenarioError {
+    let (line, col) = e.span().map(|s| line_col(text, s.start)).unwrap_or((0, 0));
+    let message = if e.message().trim().is_empty() {
+        "invalid TOML: expected a key, a table header or a value".to_string()
+    } else {
+        e.message().trim().to_string()
+    };
+    let key = e.span().and_then(|s| path_at(text, s.start));
+    ScenarioError {
+        file: file.to_string(),
+        line,
+        col,
+        message: match key {
+            Some(key) if !message.starts_with(&key.to_string()) => format!("{key}: {message}"),
+            _ => message,
+        },
+    }
+}
+
 /// Parses and validates scenario text; `file` names it in messages.
 pub fn parse(file: &str, text: &str) -> Result<Scenario, ScenarioError> {
-    let scenario: Scenario = toml::from_str(text).map_err(|e| {
-        let (line, col) = e.span().map(|s| line_col(text, s.start)).unwrap_or((0, 0));
-        ScenarioError {
-            file: file.to_string(),
-            line,
-            col,
-            message: if e.message().trim().is_empty() {
-                "invalid TOML: expected a key, a table header or a value".to_string()
-            } else {
-                e.message().trim().to_string()
-            },
-        }
-    })?;
+    let scenario: Scenario = toml::from_str(text).map_err(|e| serde_error(file, text, &e))?;
     let given: toml::Value = toml::from_str(text).map_err(|e| ScenarioError {
         file: file.to_string(),
         line: 0,
@@ -1058,20 +1126,6 @@ fn non_negative(path: KeyPath, v: f64, what: &str) -> Result<(), Invalid> {
 fn point(path: KeyPath, p: [f64; 2]) -> Result<(), Invalid> {
     finite(path.i(0), p[0])?;
     finite(path.i(1), p[1])
-}
-
-fn one_of(path: KeyPath, v: &str, allowed: &[&str]) -> Result<(), Invalid> {
-    if allowed.contains(&v) {
-        Ok(())
-    } else {
-        bad(
-            path,
-            format!(
-                "\"{v}\" is not known: expected one of {}",
-                allowed.join(", ")
-            ),
-        )
-    }
 }
 
 fn unique<'a>(
@@ -1260,11 +1314,6 @@ fn grains_fit_in_memory(
 }
 
 fn size(path: KeyPath, s: &SizeSpec) -> Result<(), Invalid> {
-    one_of(
-        path.k("distribution"),
-        &s.distribution,
-        &["uniform", "normal"],
-    )?;
     positive(path.k("min"), s.min, "min")?;
     positive(path.k("max"), s.max, "max")?;
     if s.max < s.min {
@@ -1273,8 +1322,8 @@ fn size(path: KeyPath, s: &SizeSpec) -> Result<(), Invalid> {
             format!("{} is invalid: expected max >= min = {}", s.max, s.min),
         );
     }
-    match s.distribution.as_str() {
-        "normal" => {
+    match s.distribution {
+        DistributionName::Normal => {
             let Some(mean) = s.mean else {
                 return bad(path, "a normal distribution needs mean (and std_dev)");
             };
@@ -1463,13 +1512,10 @@ fn simulation(s: &Scenario) -> Result<(), Invalid> {
             ),
         );
     }
-    one_of(p.k("backend"), &sim.backend, &["cpu", "gpu"])?;
-    one_of(p.k("precision"), &sim.precision, &["f32", "f64"])?;
     if let Some(skin) = sim.skin {
         non_negative(p.k("skin"), skin, "skin")?;
     }
     positive(p.k("thickness"), sim.thickness, "thickness [m]")?;
-    one_of(p.k("mass_model"), &sim.mass_model, &["disk", "sphere"])?;
     if !(sim.local_damping.is_finite() && (0.0..1.0).contains(&sim.local_damping)) {
         return bad(
             p.k("local_damping"),
@@ -1507,10 +1553,8 @@ fn materials(s: &Scenario) -> Result<(), Invalid> {
     )?;
     for (i, m) in s.materials.iter().enumerate() {
         let p = p.i(i);
-        // The names of the core's law registry, not a second list.
-        let laws: Vec<&str> = LawKind::ALL.iter().map(|l| l.name()).collect();
-        one_of(p.k("law"), &m.law, &laws)?;
-        let law = LawKind::from_name(&m.law).expect("a registered law, checked above");
+        // The law is one of the core's registry (read by name: `names`).
+        let law = m.law;
         if m.rigid {
             forbid(
                 p.k("density"),
@@ -1588,11 +1632,11 @@ fn materials(s: &Scenario) -> Result<(), Invalid> {
             "rolling_friction",
         )?;
     }
-    let particle_laws: Vec<&str> = s
+    let particle_laws: Vec<LawKind> = s
         .materials
         .iter()
         .filter(|m| !m.rigid)
-        .map(|m| m.law.as_str())
+        .map(|m| m.law)
         .collect();
     if particle_laws.windows(2).any(|w| w[0] != w[1]) {
         return bad(
@@ -1676,7 +1720,6 @@ fn particles(s: &Scenario) -> Result<(), Invalid> {
                 ),
             );
         }
-        one_of(p.k("method"), &g.method, &["rain", "lattice"])?;
         region(p.k("region"), g.region)?;
         match (&g.radius, &g.clump, &g.scale) {
             (Some(r), None, None) => size(p.k("radius"), r)?,
@@ -1687,13 +1730,13 @@ fn particles(s: &Scenario) -> Result<(), Invalid> {
                         format!("clump \"{name}\" is not defined in [[clumps]]"),
                     );
                 }
-                if g.method == "lattice" {
+                if g.method == FillMethod::Lattice {
                     return bad(
                         p.k("clump"),
                         "lattice filling places disks only: use method = \"rain\"",
                     );
                 }
-                if s.simulation.mass_model == "sphere" {
+                if s.simulation.mass_model == MassModelName::Sphere {
                     return bad(p.k("clump"), "clumps need simulation.mass_model = \"disk\"");
                 }
                 size(p.k("scale"), sc)?;
@@ -1729,7 +1772,7 @@ fn particles(s: &Scenario) -> Result<(), Invalid> {
             }
             (Some(0), None) => return bad(p.k("count"), "0 is invalid: expected at least 1 grain"),
             (Some(n), None) => {
-                if g.method == "rain" {
+                if g.method == FillMethod::Rain {
                     grains_fit(p.k("count"), n, g, &s.clumps)?;
                 }
             }
@@ -1737,7 +1780,7 @@ fn particles(s: &Scenario) -> Result<(), Invalid> {
                 if !(f > 0.0 && f < 0.9069) {
                     return bad(p.k("solid_fraction"), format!("{f} is invalid: expected 0 < solid_fraction < 0.9069 (hexagonal packing)"));
                 }
-                if g.method == "lattice" {
+                if g.method == FillMethod::Lattice {
                     return bad(p.k("solid_fraction"), "lattice filling takes count");
                 }
             }
@@ -1747,7 +1790,7 @@ fn particles(s: &Scenario) -> Result<(), Invalid> {
         if g.attempts == 0 {
             return bad(p.k("attempts"), "0 is invalid: expected at least 1 attempt");
         }
-        if g.method == "lattice" {
+        if g.method == FillMethod::Lattice {
             let sp = need(p.clone(), g.spacing, "spacing [m] of a lattice fill")?;
             positive(p.k("spacing"), sp, "spacing [m]")?;
             non_negative(p.k("jitter"), g.jitter, "jitter [m]")?;
@@ -1799,8 +1842,7 @@ fn walls(s: &Scenario) -> Result<(), Invalid> {
         }
         if let Some(sv) = &w.servo {
             let q = p.k("servo");
-            one_of(q.k("axis"), &sv.axis, &["x", "y"])?;
-            if w.free.iter().any(|f| f == &sv.axis) {
+            if w.free.contains(&sv.axis.dof()) {
                 return bad(q.k("axis"), format!("\"{}\" is also listed in free: a degree of freedom is free or servo-controlled, not both", sv.axis));
             }
             positive(q.k("target_stress"), sv.target_stress, "target stress [Pa]")?;
@@ -1821,7 +1863,6 @@ fn walls(s: &Scenario) -> Result<(), Invalid> {
         }
         let mut seen = Vec::new();
         for (k, f) in w.free.iter().enumerate() {
-            one_of(p.k("free").i(k), f, &["x", "y", "rotation"])?;
             if seen.contains(&f) {
                 return bad(p.k("free").i(k), format!("\"{f}\" is listed twice"));
             }
@@ -1854,7 +1895,7 @@ fn walls(s: &Scenario) -> Result<(), Invalid> {
                 )?,
                 "mass [kg]",
             )?;
-            if w.free.iter().any(|f| f == "rotation") {
+            if w.free.contains(&Dof::Rotation) {
                 positive(
                     p.k("inertia"),
                     need(
@@ -1916,11 +1957,6 @@ fn measurements(s: &Scenario) -> Result<(), Invalid> {
             );
         }
         for (k, r) in m.record.iter().enumerate() {
-            one_of(
-                p.k("record").i(k),
-                r,
-                &["porosity", "coordination", "stress"],
-            )?;
             // Two equal columns failed the run's HDF5 file after the whole run (hostile pass D6).
             if m.record[..k].contains(r) {
                 return bad(
@@ -1945,9 +1981,8 @@ fn stages(s: &Scenario) -> Result<(), Invalid> {
     )?;
     for (i, st) in s.stages.iter().enumerate() {
         let p = root("stages").i(i);
-        one_of(p.k("type"), &st.kind, &["settle", "run"])?;
-        match st.kind.as_str() {
-            "settle" => {
+        match st.kind {
+            StageType::Settle => {
                 forbid(
                     p.k("duration"),
                     &st.duration,
@@ -1983,7 +2018,7 @@ fn stages(s: &Scenario) -> Result<(), Invalid> {
                     }
                 }
             }
-            _ => {
+            StageType::Run => {
                 forbid(p.k("ratio"), &st.ratio, "ratio is for type = \"settle\"")?;
                 forbid(
                     p.k("max_steps"),
@@ -2339,8 +2374,7 @@ fn analysis(s: &Scenario, a: &AnalysisSpec) -> Result<(), Invalid> {
         p.k("bearing_friction"),
         t.bearing_friction,
         "bearing_friction [N]",
-    )?;
-    one_of(p.k("method"), &t.method, &["first", "second"])
+    )
 }
 
 fn constant_depth(s: &Scenario, c: &ConstantDepthSpec) -> Result<(), Invalid> {
@@ -2412,11 +2446,6 @@ fn side_friction(f: &SideFrictionSpec) -> Result<(), Invalid> {
             ),
         );
     }
-    one_of(
-        p.k("vertical_stress"),
-        &f.vertical_stress,
-        &["janssen", "overburden", "measured"],
-    )?;
     positive(p.k("column_width"), f.column_width, "column_width [m]")?;
     positive(
         p.k("velocity_scale"),
@@ -2449,7 +2478,7 @@ pub fn tool_kind(s: &Scenario, name: &str) -> Option<ToolKind> {
         return Some(ToolKind::Blade);
     }
     s.buckets.iter().find(|b| b.name == name).map(|b| {
-        if b.arm == "prescribed" {
+        if b.arm == ArmName::Prescribed {
             ToolKind::PrescribedBucket
         } else {
             ToolKind::FreeBucket
@@ -2712,8 +2741,7 @@ fn tools<'a>(
                 ),
             );
         }
-        one_of(p.k("arm"), &b.arm, &["free_vertical", "prescribed"])?;
-        let kind = if b.arm == "prescribed" {
+        let kind = if b.arm == ArmName::Prescribed {
             forbid(
                 p.k("weight"),
                 &b.weight,
@@ -2759,7 +2787,7 @@ fn tools<'a>(
     for (i, g) in s.particles.iter().enumerate() {
         let r = g.region;
         for (name, bb, closed) in &boxes {
-            if *closed && g.method != "lattice" {
+            if *closed && g.method != FillMethod::Lattice {
                 continue;
             }
             if r[0][0] < bb[1][0] && r[1][0] > bb[0][0] && r[0][1] < bb[1][1] && r[1][1] > bb[0][1]
@@ -2787,7 +2815,6 @@ fn element<'a>(
     e: &ElementSpec,
     material: &dyn Fn(KeyPath, &str) -> Result<&'a MaterialSpec, Invalid>,
 ) -> Result<(), Invalid> {
-    one_of(p.k("type"), &e.kind, &["segment", "arc", "polyline", "box"])?;
     let m = material(p.k("material"), &e.material)?;
     if !m.rigid {
         return bad(
@@ -2798,7 +2825,7 @@ fn element<'a>(
             ),
         );
     }
-    let t = e.kind.as_str();
+    let t = e.kind;
     let only = |key: &str, present: bool, kinds: &str| -> Result<(), Invalid> {
         if present {
             bad(
@@ -2809,33 +2836,57 @@ fn element<'a>(
             Ok(())
         }
     };
-    let is = |k: &str| t == k;
-    only("start", e.start.is_some() && !is("segment"), "\"segment\"")?;
-    only("end", e.end.is_some() && !is("segment"), "\"segment\"")?;
-    only("centre", e.centre.is_some() && !is("arc"), "\"arc\"")?;
-    only("radius", e.radius.is_some() && !is("arc"), "\"arc\"")?;
+    let is = |k: ElementType| t == k;
     only(
-        "start_angle",
-        e.start_angle.is_some() && !is("arc"),
+        "start",
+        e.start.is_some() && !is(ElementType::Segment),
+        "\"segment\"",
+    )?;
+    only(
+        "end",
+        e.end.is_some() && !is(ElementType::Segment),
+        "\"segment\"",
+    )?;
+    only(
+        "centre",
+        e.centre.is_some() && !is(ElementType::Arc),
         "\"arc\"",
     )?;
-    only("sweep", e.sweep.is_some() && !is("arc"), "\"arc\"")?;
-    only("inner", e.inner.is_some() && !is("arc"), "\"arc\"")?;
+    only(
+        "radius",
+        e.radius.is_some() && !is(ElementType::Arc),
+        "\"arc\"",
+    )?;
+    only(
+        "start_angle",
+        e.start_angle.is_some() && !is(ElementType::Arc),
+        "\"arc\"",
+    )?;
+    only(
+        "sweep",
+        e.sweep.is_some() && !is(ElementType::Arc),
+        "\"arc\"",
+    )?;
+    only(
+        "inner",
+        e.inner.is_some() && !is(ElementType::Arc),
+        "\"arc\"",
+    )?;
     only(
         "points",
-        e.points.is_some() && !is("polyline"),
+        e.points.is_some() && !is(ElementType::Polyline),
         "\"polyline\"",
     )?;
     only(
         "closed",
-        e.closed.is_some() && !is("polyline"),
+        e.closed.is_some() && !is(ElementType::Polyline),
         "\"polyline\"",
     )?;
-    only("lo", e.lo.is_some() && !is("box"), "\"box\"")?;
-    only("hi", e.hi.is_some() && !is("box"), "\"box\"")?;
-    only("lid", e.lid.is_some() && !is("box"), "\"box\"")?;
+    only("lo", e.lo.is_some() && !is(ElementType::Box), "\"box\"")?;
+    only("hi", e.hi.is_some() && !is(ElementType::Box), "\"box\"")?;
+    only("lid", e.lid.is_some() && !is(ElementType::Box), "\"box\"")?;
     if let Some(part) = &e.part {
-        if is("box") {
+        if is(ElementType::Box) {
             return bad(
                 p.k("part"),
                 "a box names its parts left, floor, right (and top)",
@@ -2847,7 +2898,7 @@ fn element<'a>(
         ident(p.k("part"), part)?;
     }
     match t {
-        "segment" => {
+        ElementType::Segment => {
             let a = need(p.clone(), e.start, "start = [x, y] of the segment")?;
             let b = need(p.clone(), e.end, "end = [x, y] of the segment")?;
             point(p.k("start"), a)?;
@@ -2856,7 +2907,7 @@ fn element<'a>(
                 return bad(p.k("end"), "expected end different from start");
             }
         }
-        "arc" => {
+        ElementType::Arc => {
             point(
                 p.k("centre"),
                 need(p.clone(), e.centre, "centre = [x, y] of the arc")?,
@@ -2878,7 +2929,7 @@ fn element<'a>(
                 );
             }
         }
-        "polyline" => {
+        ElementType::Polyline => {
             let pts = e.points.as_ref().ok_or_else(|| {
                 (
                     p.clone(),
@@ -2901,7 +2952,7 @@ fn element<'a>(
                 }
             }
         }
-        _ => {
+        ElementType::Box => {
             let lo = need(p.clone(), e.lo, "lo = [x0, y0] of the box")?;
             let hi = need(p.clone(), e.hi, "hi = [x1, y1] of the box")?;
             point(p.k("lo"), lo)?;

@@ -4,7 +4,7 @@
 
 use crate::build;
 use crate::run::RemovalLog;
-use crate::scenario::Scenario;
+use crate::scenario::{ArmName, Recorded, Scenario};
 use granular_core::backend::tool_loads_of;
 use granular_core::measure::{
     average_stress, coordination_number, porosity, unbalanced_force_ratios,
@@ -40,7 +40,9 @@ pub fn tools(s: &Scenario) -> Vec<String> {
             s.buckets
                 .iter()
                 .filter(|b| {
-                    b.arm != "prescribed" || moves(&b.velocity, &b.profile) || staged(&b.name)
+                    b.arm != ArmName::Prescribed
+                        || moves(&b.velocity, &b.profile)
+                        || staged(&b.name)
                 })
                 .map(|b| b.name.clone()),
         )
@@ -73,8 +75,8 @@ pub fn columns(s: &Scenario, state: &State) -> Vec<String> {
     }
     for m in &s.measurements {
         for r in &m.record {
-            match r.as_str() {
-                "stress" => {
+            match r {
+                Recorded::Stress => {
                     for q in ["sxx", "syy", "sxy"] {
                         c.push(format!("{}.{q}", m.name));
                     }
@@ -155,10 +157,12 @@ pub fn row(s: &Scenario, state: &State, stage: usize, removed: &RemovalLog) -> V
     for m in &s.measurements {
         let region = build::region(m);
         for q in &m.record {
-            match q.as_str() {
-                "porosity" => r.push(porosity(state, &region)),
-                "coordination" => r.push(coordination_number(state, Some(&region)).per_body),
-                _ => {
+            match q {
+                Recorded::Porosity => r.push(porosity(state, &region)),
+                Recorded::Coordination => {
+                    r.push(coordination_number(state, Some(&region)).per_body)
+                }
+                Recorded::Stress => {
                     let st = average_stress(state, &region);
                     r.extend([st[0][0], st[1][1], st[0][1]]);
                 }

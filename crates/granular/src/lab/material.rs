@@ -276,13 +276,8 @@ pub struct GrainSize {
 
 /// Reads and checks a lab material file; errors are located `FILE:LINE:COL: key: ...`.
 pub fn parse(file: &str, text: &str) -> Result<LabMaterial, Error> {
-    let m: LabMaterial = toml::from_str(text).map_err(|e| {
-        let (line, col) = e
-            .span()
-            .map(|r| scenario::line_col(text, r.start))
-            .unwrap_or((1, 1));
-        Error::Input(format!("{file}:{line}:{col}: {}", e.message()))
-    })?;
+    let m: LabMaterial = toml::from_str(text)
+        .map_err(|e| Error::Input(scenario::serde_error(file, text, &e).to_string()))?;
     m.check().map_err(|(path, msg)| {
         Error::Input(scenario::located(file, text, &path, &msg).to_string())
     })?;
@@ -718,14 +713,6 @@ fn size(p: KeyPath, s: &SizeSpec) -> Result<(), Bad> {
         s.max.is_finite() && s.max >= s.min,
         p.k("max"),
         format!("{} is invalid: expected max >= min ({})", s.max, s.min),
-    )?;
-    need(
-        s.distribution == "uniform" || s.distribution == "normal",
-        p.k("distribution"),
-        format!(
-            "\"{}\" is invalid: expected \"uniform\" or \"normal\"",
-            s.distribution
-        ),
     )
 }
 

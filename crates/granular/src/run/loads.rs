@@ -2,7 +2,7 @@
 //! removal of the bodies above the level, and the glass side panels' friction as applied loads.
 
 use super::RemovalLog;
-use crate::scenario::Scenario;
+use crate::scenario::{Scenario, VerticalStressName};
 use crate::stepper::Stepper;
 use crate::Error;
 use granular_core::state::State;
@@ -54,11 +54,11 @@ pub fn apply_side_friction(
         solid_fraction: sf.solid_fraction,
         velocity_scale: sf.velocity_scale,
     };
-    let source = match sf.vertical_stress.as_str() {
-        "overburden" => VerticalStress::Overburden {
+    let source = match sf.vertical_stress {
+        VerticalStressName::Overburden => VerticalStress::Overburden {
             column_width: sf.column_width,
         },
-        "measured" => {
+        VerticalStressName::Measured => {
             let p = &state.particles.pebbles;
             let (mut lo, mut hi) = (
                 granular_core::math::Vec2::repeat(f64::INFINITY),
@@ -77,7 +77,7 @@ pub fn apply_side_friction(
                 ny: n(lo.y, hi.y),
             }
         }
-        _ => VerticalStress::Janssen {
+        VerticalStressName::Janssen => VerticalStress::Janssen {
             column_width: sf.column_width,
         },
     };

@@ -21,7 +21,7 @@ pub use stages::{apply_stage_motions, place_blades, stage_len, stage_state, Stag
 use crate::build::build_state;
 use crate::frame::frame_of;
 use crate::samples;
-use crate::scenario::{self, Scenario};
+use crate::scenario::{self, Named, Scenario, StageType};
 use crate::series::{columns, row};
 use crate::stepper::Stepper;
 use crate::Error;
@@ -95,17 +95,6 @@ pub fn check_backend(name: &str) -> Result<(), Error> {
         )));
     }
     Ok(())
-}
-
-/// The scenario's backend, with the error located at `simulation.backend`.
-pub fn scenario_backend(s: &Scenario, text: &str, file: &str) -> Result<(), Error> {
-    check_backend(&s.simulation.backend).map_err(|e| match e {
-        Error::Input(m) => Error::Input(
-            scenario::located(file, text, &scenario::root("simulation").k("backend"), &m)
-                .to_string(),
-        ),
-        other => other,
-    })
 }
 
 /// What an observer of a run sees: the scenario, the progress and the current state.
@@ -464,7 +453,7 @@ fn drive(
             };
             p.stages.push(StageLog {
                 name: s.stages[p.stage].name.clone(),
-                kind: s.stages[p.stage].kind.clone(),
+                kind: s.stages[p.stage].kind.name().to_string(),
                 start_step: state.step,
                 end_step: state.step,
                 start_time: state.time,
@@ -538,7 +527,7 @@ fn drive(
         let state = cpu.state().expect("uploaded");
         let step = state.step;
         let st = &s.stages[p.stage];
-        if st.kind == "settle" {
+        if st.kind == StageType::Settle {
             let done = step - p.stages.last().unwrap().start_step;
             if done.is_multiple_of(st.check_every) || done >= st.max_steps.unwrap_or(0) {
                 p.last_ratio = Some(unbalanced_force_ratios(state).mean);

@@ -3,7 +3,7 @@
 
 use super::Progress;
 use crate::build;
-use crate::scenario::{self, Scenario};
+use crate::scenario::{self, Scenario, StageType};
 use crate::Error;
 use granular_core::math::{polygon_contains, Vec2};
 use granular_core::narrow_phase::element_distance;
@@ -110,8 +110,8 @@ pub fn stage_state(s: &Scenario, p: &Progress, state: &State) -> StageState {
     let st = &s.stages[p.stage];
     let log = p.stages.last().expect("stage started");
     let done = state.step - log.start_step;
-    match st.kind.as_str() {
-        "settle" => {
+    match st.kind {
+        StageType::Settle => {
             let max = st.max_steps.unwrap_or(0);
             if done > 0 && done.is_multiple_of(st.check_every) || done >= max {
                 let r = p.last_ratio.unwrap_or(f64::INFINITY);
@@ -128,7 +128,7 @@ pub fn stage_state(s: &Scenario, p: &Progress, state: &State) -> StageState {
             let to_check = st.check_every - done % st.check_every;
             StageState::Steps(to_check.min(max - done))
         }
-        _ => match (st.steps, st.duration) {
+        StageType::Run => match (st.steps, st.duration) {
             (Some(n), _) => {
                 if done >= n {
                     StageState::Done {
@@ -162,8 +162,8 @@ pub fn stage_state(s: &Scenario, p: &Progress, state: &State) -> StageState {
 /// The steps a stage takes (a settle stage: at most).
 pub fn stage_len(s: &Scenario, stage: usize, dt: f64) -> u64 {
     let st = &s.stages[stage];
-    match (st.kind.as_str(), st.steps, st.duration) {
-        ("settle", _, _) => st.max_steps.unwrap_or(0),
+    match (st.kind, st.steps, st.duration) {
+        (StageType::Settle, _, _) => st.max_steps.unwrap_or(0),
         (_, Some(n), _) => n,
         (_, None, Some(d)) => (d / dt.max(f64::MIN_POSITIVE)).round() as u64,
         _ => 0,
