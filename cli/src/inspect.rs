@@ -11,11 +11,23 @@ pub struct InspectArgs {
     path: PathBuf,
 }
 
+#[cfg(feature = "hdf5")]
 fn h5_str(loc: &hdf5::Location, name: &str) -> hdf5::Result<String> {
     let v: hdf5::types::VarLenUnicode = loc.attr(name)?.read_scalar()?;
     Ok(v.as_str().to_string())
 }
 
+/// Without the HDF5 reader (cargo feature `hdf5`): says so.
+#[cfg(not(feature = "hdf5"))]
+fn inspect_h5(path: &Path) -> Result<(), CliError> {
+    Err(CliError::Input(format!(
+        "{}: this build has no HDF5 reader (the cargo feature `hdf5`, which links libhdf5): \
+         read the run's summary.json and series.csv, or use a build with the feature",
+        path.display()
+    )))
+}
+
+#[cfg(feature = "hdf5")]
 fn inspect_h5(path: &Path) -> Result<(), CliError> {
     let err = |e: hdf5::Error| CliError::Input(format!("{}: {e}", path.display()));
     let f = hdf5::File::open(path).map_err(err)?;

@@ -7,6 +7,7 @@ pub mod analyse;
 pub mod bench;
 pub mod calibrate;
 pub mod compare;
+pub mod h5;
 pub mod inspect;
 pub mod output;
 pub mod plot;

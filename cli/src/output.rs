@@ -1,5 +1,5 @@
-//! The files of a run directory: series.csv, summary.json, run.h5 (HDF5), frames/*.vtp (VTK
-//! XML poly data for ParaView) and PNG plots. Every file is written to a temporary name first and
+//! The files of a run directory: series.csv, summary.json, frames/*.vtp (VTK XML poly data for
+//! ParaView) and PNG plots (run.h5: `crate::h5`). Every file is written to a temporary name first and
 //! renamed into place, so a killed run leaves only complete files.
 
 use crate::plot::{line_plot, palette, Series};
@@ -11,7 +11,7 @@ use std::path::Path;
 
 pub use granular::frame::{frame_of, Frame};
 
-fn io_err(path: &Path, e: impl std::fmt::Display) -> String {
+pub(crate) fn io_err(path: &Path, e: impl std::fmt::Display) -> String {
     format!("writing {}: {e}", path.display())
 }
 
@@ -73,126 +73,6 @@ pub fn write_csv(path: &Path, columns: &[String], rows: &[Vec<f64>]) -> Result<(
         s.push('\n');
     }
     write_file(path, s.as_bytes())
-}
-
-/// What run.h5 gets beside the series and frames.
-pub struct H5Meta<'a> {
-    /// The scenario text.
-    pub scenario: &'a str,
-    /// Scenario format version.
-    pub version: u32,
-    /// summary.json text.
-    pub summary: &'a str,
-    /// Per stage: name, type, start step, end step, start time, end time.
-    pub stages: Vec<(String, String, u64, u64, f64, f64)>,
-}
-
-/// Writes run.h5 (atomically).
-pub fn write_h5(
-    path: &Path,
-    meta: &H5Meta,
-    columns: &[String],
-    rows: &[Vec<f64>],
-    frames: &[Frame],
-) -> Result<(), String> {
-    let tmp = path.with_file_name(format!(".run.h5.tmp{}", std::process::id()));
-    let r = write_h5_to(&tmp, meta, columns, rows, frames).map_err(|e| io_err(path, e));
-    if r.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-        return r;
-    }
-    std::fs::rename(&tmp, path).map_err(|e| io_err(path, e))
-}
-
-fn str_attr(loc: &hdf5::Location, name: &str, value: &str) -> hdf5::Result<()> {
-    let v: hdf5::types::VarLenUnicode = value
-        .parse()
-        .map_err(|e| hdf5::Error::from(format!("{e:?}")))?;
-    loc.new_attr::<hdf5::types::VarLenUnicode>()
-        .shape(())
-        .create(name)?
-        .write_scalar(&v)
-}
-
-fn num_attr<T: hdf5::H5Type>(loc: &hdf5::Location, name: &str, value: T) -> hdf5::Result<()> {
-    loc.new_attr::<T>()
-        .shape(())
-        .create(name)?
-        .write_scalar(&value)
-}
-
-fn dataset<T: hdf5::H5Type + Copy>(
-    g: &hdf5::Group,
-    name: &str,
-    data: &[T],
-    cols: usize,
-) -> hdf5::Result<()> {
-    if cols == 1 {
-        let ds = g.new_dataset::<T>().shape(data.len()).create(name)?;
-        ds.write_raw(data)
-    } else {
-        let ds = g
-            .new_dataset::<T>()
-            .shape((data.len() / cols, cols))
-            .create(name)?;
-        ds.write_raw(data)
-    }
-}
-
-fn write_h5_to(
-    path: &Path,
-    meta: &H5Meta,
-    columns: &[String],
-    rows: &[Vec<f64>],
-    frames: &[Frame],
-) -> hdf5::Result<()> {
-    let f = hdf5::File::create(path)?;
-    str_attr(&f, "scenario", meta.scenario)?;
-    num_attr(&f, "scenario_version", meta.version)?;
-    str_attr(&f, "granular_version", env!("CARGO_PKG_VERSION"))?;
-    str_attr(&f, "summary", meta.summary)?;
-    let series = f.create_group("series")?;
-    str_attr(&series, "columns", &columns.join(","))?;
-    for (k, c) in columns.iter().enumerate() {
-        let col: Vec<f64> = rows.iter().map(|r| r[k]).collect();
-        dataset(&series, c, &col, 1)?;
-    }
-    let stages = f.create_group("stages")?;
-    for (k, s) in meta.stages.iter().enumerate() {
-        let g = stages.create_group(&format!("{k:02}_{}", s.0))?;
-        str_attr(&g, "name", &s.0)?;
-        str_attr(&g, "type", &s.1)?;
-        num_attr(&g, "start_step", s.2)?;
-        num_attr(&g, "end_step", s.3)?;
-        num_attr(&g, "start_time", s.4)?;
-        num_attr(&g, "end_time", s.5)?;
-    }
-    let fg = f.create_group("frames")?;
-    for fr in frames {
-        let g = fg.create_group(&format!("{:05}", fr.index))?;
-        num_attr(&g, "time", fr.time)?;
-        num_attr(&g, "step", fr.step)?;
-        num_attr(&g, "stage", fr.stage as u64)?;
-        dataset(&g, "position", &fr.position, 2)?;
-        dataset(&g, "angle", &fr.angle, 1)?;
-        dataset(&g, "velocity", &fr.velocity, 2)?;
-        dataset(&g, "omega", &fr.omega, 1)?;
-        dataset(&g, "radius", &fr.radius, 1)?;
-        dataset(&g, "body", &fr.body, 1)?;
-        dataset(&g, "body_id", &fr.body_id, 1)?;
-        dataset(&g, "material", &fr.material, 1)?;
-        dataset(&g, "contact_pebbles", &fr.contact_pebbles, 2)?;
-        dataset(&g, "contact_force", &fr.contact_force, 2)?;
-        dataset(&g, "contact_point", &fr.contact_point, 2)?;
-        dataset(&g, "wall_contact_pebble", &fr.wall_contact_pebble, 1)?;
-        dataset(&g, "wall_contact_element", &fr.wall_contact_element, 1)?;
-        dataset(&g, "wall_contact_force", &fr.wall_contact_force, 2)?;
-        dataset(&g, "wall_contact_point", &fr.wall_contact_point, 2)?;
-    }
-    // HDF5 buffers its writes: without a flush here a full disk surfaces only when the handles
-    // are dropped, where the error is lost (a run.h5 that does not read back, exit 0).
-    f.flush()?;
-    f.close()
 }
 
 fn polydata(

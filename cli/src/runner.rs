@@ -82,6 +82,7 @@ pub struct ResumeArgs {
 pub fn check(args: &CheckArgs) -> Result<(), CliError> {
     let (s, text) = load_scenario_with(&args.file, &args.set)?;
     let file = args.file.display().to_string();
+    crate::h5::check_available(&s, &text, &file)?;
     let state = initial_state(&s, &text, &file)?;
     let mut cpu = Stepper::new(
         s.simulation.backend.name(),
@@ -438,8 +439,10 @@ fn finish(sess: &Session, run: &mut Run) -> Result<(), CliError> {
             .map_err(CliError::Run)?;
         output::write_pvd(&dir.join("walls.pvd"), "walls", &frames).map_err(CliError::Run)?;
     }
+    // A build without the writer refused a scenario asking for run.h5 before it ran.
+    #[cfg(feature = "hdf5")]
     if s.output.hdf5 {
-        let meta = output::H5Meta {
+        let meta = crate::h5::H5Meta {
             scenario: run.text(),
             version: s.input.version,
             summary: &summary,
@@ -458,7 +461,7 @@ fn finish(sess: &Session, run: &mut Run) -> Result<(), CliError> {
                 })
                 .collect(),
         };
-        output::write_h5(
+        crate::h5::write_h5(
             &sess.dir.join("run.h5"),
             &meta,
             &p.columns,
@@ -574,6 +577,7 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
 pub fn run_with(args: &RunArgs, hooks: &RunHooks) -> Result<PathBuf, CliError> {
     let (s, text) = load_scenario_with(&args.file, &args.set)?;
     let file = args.file.display().to_string();
+    crate::h5::check_available(&s, &text, &file)?;
     if let Some(b) = &args.backend {
         check_backend(b)?;
     }
@@ -697,6 +701,7 @@ fn remove_stale_temporaries(dir: &Path) {
 pub fn resume(args: &ResumeArgs) -> Result<(), CliError> {
     let file = args.dir.join("scenario.toml");
     let (s, text) = load_scenario(&file)?;
+    crate::h5::check_available(&s, &text, &file.display().to_string())?;
     let _lock = RunLock::acquire(&args.dir, args.quiet)?;
     let (p, state) = read_checkpoint(&args.dir)?;
     remove_stale_temporaries(&args.dir);
