@@ -26,9 +26,11 @@ python: setup
 	.venv/bin/pip install --quiet --force-reinstall --no-deps target/wheels/granular-*.whl
 
 # The long verifications, not in CI: the GPU runs every verification case at full size, the
-# 1,000- and 10,000-disk CPU/GPU agreement runs, and `check` on all 120 thesis cases.
+# 1,000- and 10,000-disk CPU/GPU agreement runs, `check` on all 120 thesis cases, and the CLI
+# and the wheel built without libhdf5 (the cargo feature hdf5 off: 4 min of type checking).
 verify: setup
 	LP_NUM_THREADS=0 GRANULAR_VERIFY=full cargo nextest run --workspace --release --no-fail-fast --run-ignored all
+	cargo check -p granular-cli -p granular-python --no-default-features
 
 bench: setup
 	cargo run --release -p granular-cli -- bench --preset settle-10k --threads 1 --json

@@ -431,7 +431,6 @@ fn finish(sess: &Session, run: &mut Run) -> Result<(), CliError> {
     // summary.json is written last (below): its `complete: true` says that every other file
     // of the run is written; run.h5 carries this text as its `summary` attribute.
     let mut summary_value = summary;
-    let summary = serde_json::to_string_pretty(&summary_value).unwrap();
     if s.output.vtk {
         let frames: Vec<(usize, f64)> = p.frames.iter().map(|f| (f.index, f.time)).collect();
         let dir = sess.dir.join("frames");
@@ -442,6 +441,7 @@ fn finish(sess: &Session, run: &mut Run) -> Result<(), CliError> {
     // A build without the writer refused a scenario asking for run.h5 before it ran.
     #[cfg(feature = "hdf5")]
     if s.output.hdf5 {
+        let summary = serde_json::to_string_pretty(&summary_value).unwrap();
         let meta = crate::h5::H5Meta {
             scenario: run.text(),
             version: s.input.version,
