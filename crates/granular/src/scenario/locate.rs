@@ -104,11 +104,11 @@ pub fn path_at(text: &str, at: usize) -> Option<KeyPath> {
     path_in_table(doc.as_table(), at, &KeyPath::default())
 }
 
-pub(crate) fn holds(span: Option<std::ops::Range<usize>>, at: usize) -> bool {
+fn holds(span: Option<std::ops::Range<usize>>, at: usize) -> bool {
     span.is_some_and(|s| s.contains(&at))
 }
 
-pub(crate) fn path_in_table(t: &toml_edit::Table, at: usize, here: &KeyPath) -> Option<KeyPath> {
+fn path_in_table(t: &toml_edit::Table, at: usize, here: &KeyPath) -> Option<KeyPath> {
     for (name, _) in t.iter() {
         let Some((key, item)) = t.get_key_value(name) else {
             continue;
@@ -135,7 +135,7 @@ pub(crate) fn path_in_table(t: &toml_edit::Table, at: usize, here: &KeyPath) -> 
     None
 }
 
-pub(crate) fn path_in_value(v: &toml_edit::Value, at: usize, here: &KeyPath) -> Option<KeyPath> {
+fn path_in_value(v: &toml_edit::Value, at: usize, here: &KeyPath) -> Option<KeyPath> {
     let inner = match v {
         toml_edit::Value::Array(a) => a
             .iter()
@@ -153,7 +153,7 @@ pub(crate) fn path_in_value(v: &toml_edit::Value, at: usize, here: &KeyPath) -> 
     inner.or_else(|| holds(v.span(), at).then(|| here.clone()))
 }
 
-pub(crate) fn locate_in_table(
+fn locate_in_table(
     t: &toml_edit::Table,
     rest: &[Seg],
     best: Option<std::ops::Range<usize>>,
@@ -188,7 +188,7 @@ pub(crate) fn locate_in_table(
     }
 }
 
-pub(crate) fn locate_in_value(
+fn locate_in_value(
     v: &toml_edit::Value,
     rest: &[Seg],
     best: Option<std::ops::Range<usize>>,

@@ -27,7 +27,7 @@ pub fn with_overrides(text: &str, overrides: &[String]) -> Result<String, String
 }
 
 /// One segment of an override's key: a name with an optional `[index or name]`.
-pub(super) fn key_segment(segment: &str) -> Result<(&str, Option<&str>), String> {
+fn key_segment(segment: &str) -> Result<(&str, Option<&str>), String> {
     match segment.split_once('[') {
         None => Ok((segment, None)),
         Some((name, rest)) => match rest.strip_suffix(']') {
@@ -39,7 +39,7 @@ pub(super) fn key_segment(segment: &str) -> Result<(&str, Option<&str>), String>
     }
 }
 
-pub(super) fn set_key(
+fn set_key(
     table: &mut dyn toml_edit::TableLike,
     key: &str,
     value: toml_edit::Value,
