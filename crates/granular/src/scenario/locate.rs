@@ -253,3 +253,64 @@ pub type Invalid = (KeyPath, String);
 pub(crate) fn bad<T>(path: KeyPath, message: impl Into<String>) -> Result<T, Invalid> {
     Err((path, message.into()))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The key at the first occurrence of `needle` in `text`.
+    fn key_at(text: &str, needle: &str) -> Option<String> {
+        path_at(text, text.find(needle).unwrap()).map(|p| p.to_string())
+    }
+
+    #[test]
+    fn path_at_names_the_key_of_a_value_an_element_or_a_key() {
+        let text = "\
+# a scenario
+[input]
+version = 1
+
+[simulation]
+threads = \"ten\"
+
+[[walls]]
+name = \"box\"
+free = [\"x\", \"z\"]
+motion = { points = [{ t = 0.0, v = [1.0, 2.0] }] }
+
+[[walls]]
+name = \"lid\"
+colour = \"red\"
+";
+        assert_eq!(
+            key_at(text, "\"ten\"").as_deref(),
+            Some("simulation.threads")
+        );
+        assert_eq!(key_at(text, "\"z\"").as_deref(), Some("walls[0].free[1]"));
+        assert_eq!(
+            key_at(text, "2.0").as_deref(),
+            Some("walls[0].motion.points[0].v[1]")
+        );
+        // An unknown key's span is the key itself.
+        assert_eq!(key_at(text, "colour").as_deref(), Some("walls[1].colour"));
+        assert_eq!(key_at(text, "\"lid\"").as_deref(), Some("walls[1].name"));
+        // Outside every key and value (a comment) there is none.
+        assert_eq!(key_at(text, "# a scenario"), None);
+        assert_eq!(path_at("not = [toml", 0), None);
+    }
+
+    #[test]
+    fn serde_errors_name_their_key_once() {
+        let text = "[input]\nversion = 1\n\n[simulation]\nthreads = \"ten\"\n";
+        let e = toml::from_str::<Scenario>(text).unwrap_err();
+        let located = serde_error("s.toml", text, &e);
+        assert_eq!((located.line, located.col), (5, 11));
+        assert!(
+            located
+                .message
+                .starts_with("simulation.threads: invalid type: string \"ten\""),
+            "{}",
+            located.message
+        );
+    }
+}
