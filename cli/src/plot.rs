@@ -414,7 +414,7 @@ mod tests {
         assert_eq!(&pixels[..3], &[255, 255, 255], "white background");
         let red = pixels.chunks(3).filter(|p| p == &[200, 0, 0]).count();
         assert!(red > 500, "{red} pixels of the series' colour");
-        assert!(!dir.join(".line.png.tmp.png").exists(), "temporary left");
+        assert!(!temporary_of(&path).exists(), "temporary left");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }
