@@ -122,6 +122,43 @@ fn density_iteration_meets_the_bulk_density() {
     );
 }
 
+/// A sample packed frictionless (`simulation.fill_friction = 0`) and then settled at the grain's
+/// own friction is denser and more coordinated than one rained at its own friction: without
+/// friction the grains slide into the places a frictional packing jams short of (at thesis size:
+/// coordination 5.11 -> 6.14, porosity 0.159 -> 0.129, `docs/calibration.md`). The sample ends at
+/// the grain's own friction, and the stage that gives it back is in the generated scenario.
+#[test]
+fn a_frictionless_fill_packs_denser_and_more_coordinated() {
+    let own = material_of(&small_corn());
+    let packed =
+        material_of(&small_corn().replace("[simulation]\n", "[simulation]\nfill_friction = 0.0\n"));
+    assert_eq!(packed.simulation.fill_friction, Some(0.0));
+    let text = lab::density::scenario(&packed, 855.0);
+    assert!(text.contains("[[stages.materials]]\n  name = \"corn\"\n  friction = 0.1\n"));
+    let mut at_own = None;
+    let a = lab::density::density_test(&own, None, &mut |_, _| {}).unwrap();
+    let b = lab::density::density_test(&packed, None, &mut |_, run| {
+        at_own = Some(run.state.materials.pair(0, 0).friction)
+    })
+    .unwrap();
+    let (a, b) = (a.last(), b.last());
+    println!("own friction: {a:?}\nfrictionless fill: {b:?}");
+    assert_eq!(at_own, Some(0.1));
+    assert!(a.settled && b.settled);
+    assert!(
+        b.coordination > a.coordination + 0.5,
+        "coordination {} (frictionless fill) against {}",
+        b.coordination,
+        a.coordination
+    );
+    assert!(
+        b.porosity < a.porosity - 0.01,
+        "porosity {} (frictionless fill) against {}",
+        b.porosity,
+        a.porosity
+    );
+}
+
 /// The reloading loops of a confined specimen are nearly elastic: the 2nd and 3rd loops' E'
 /// agree within 15 % (an 83-grain specimen still ratchets: measured 11 %; the thesis-size one of
 /// 329 grains 4.8 %), the first loading (which compacts) is softer, and every step ends with the
@@ -281,7 +318,7 @@ fn recover(
     memo: &mut fit::Memo,
 ) -> fit::Fitted {
     let mut save = |_: &fit::Memo| {};
-    let q = p.quantity();
+    let q = p.quantity(m);
     let target = fit::measure(&p.set(m, truth), q, 0.15, memo, &mut save).unwrap();
     let tol = if p == fit::Free::Kn {
         tol * target
@@ -409,6 +446,9 @@ fn bad_lab_input_exits_2_naming_the_key() {
         ("[shear_box]\nspeed = nan\n", "shear_box.speed: NaN is invalid: expected a speed [m/s] > 0"),
         ("[targets]\nfriction_angle = 75.0\n[fit]\nfree = [\"friction\"]\n", "targets.friction_angle: 75 is out of reach of the fit: expected an angle between 0 and 60 deg"),
         ("[fit]\nfree = [\"kn\"]\n", "fit.free[0]: fitting Kn needs targets.confined_modulus = a value"),
+        ("[targets]\nrepose_angle = 27.0\n[fit]\nfree = [\"rolling_friction\", \"local_damping\"]\n", "fit.free[1]: LocalDamping and RollingFriction are both fitted against repose_angle: expected one of them"),
+        // Keys of [simulation], which the base file has: written into its table.
+        ("[simulation]\nfill_friction = -0.1\n", "simulation.fill_friction: -0.1 is invalid: expected a friction coefficient >= 0"),
     ];
     let base = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
@@ -418,7 +458,11 @@ fn bad_lab_input_exits_2_naming_the_key() {
     let cut = base.find("[targets]").unwrap();
     for (k, (extra, expect)) in cases.iter().enumerate() {
         let file = dir.join(format!("bad_{k}.toml"));
-        std::fs::write(&file, format!("{}{extra}", &base[..cut])).unwrap();
+        let material = match extra.strip_prefix("[simulation]\n") {
+            Some(keys) => base[..cut].replace("[simulation]\n", &format!("[simulation]\n{keys}")),
+            None => format!("{}{extra}", &base[..cut]),
+        };
+        std::fs::write(&file, material).unwrap();
         let o = run(&[
             "calibrate",
             file.to_str().unwrap(),

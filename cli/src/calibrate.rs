@@ -184,7 +184,7 @@ fn fit(
             "  {:?} = {:.6e}: {} {:.4} against {:.4} ({}, {} evaluations)",
             r.parameter,
             r.value,
-            r.parameter.quantity(),
+            r.parameter.quantity(m),
             r.measured,
             r.target,
             if r.met { "met" } else { "NOT met" },
@@ -365,18 +365,20 @@ fn details(cal: &Calibration) -> String {
     for r in std::iter::once(&cal.shear).chain(cal.shear_steel.as_ref()) {
         s += &format!(
             "\n## Shear box ({})\n\nEnvelope of the peak shear stress against the normal stress on the shear plane: phi = {:.2} deg, intercept {:.1} Pa. \
+             Secant on the applied (lid's) stress, as BS 1377 and the thesis take it: {:.2} deg (the mean over the stresses). \
              Servo: the lid's stress (moving mean over 0.5 mm of travel) against its target, and the recorded rows themselves.\n\n\
-             | lid stress [Pa] | on the plane [Pa] | peak shear [Pa] | at [mm] | angle [deg] | servo error (mean / rows) | grains | consolidated |\n|---|---|---|---|---|---|---|---|\n",
-            r.variant, r.friction_angle_deg, r.cohesion
+             | lid stress [Pa] | on the plane [Pa] | peak shear [Pa] | at [mm] | angle on the plane [deg] | secant on the lid's [deg] | servo error (mean / rows) | grains | consolidated |\n|---|---|---|---|---|---|---|---|---|\n",
+            r.variant, r.friction_angle_deg, r.cohesion, r.secant_angle_deg
         );
         for t in &r.tests {
             s += &format!(
-                "| {:.0} | {:.1} | {:.1} | {:.2} | {:.2} | {:.2} % / {:.2} % | {} | {} |\n",
+                "| {:.0} | {:.1} | {:.1} | {:.2} | {:.2} | {:.2} | {:.2} % / {:.2} % | {} | {} |\n",
                 t.normal_stress,
                 t.plane_normal_stress,
                 t.peak_shear_stress,
                 1e3 * t.peak_displacement,
                 t.peak_angle_deg,
+                t.nominal_angle_deg,
                 100.0 * t.servo_max_error,
                 100.0 * t.servo_max_raw_error,
                 t.grains,

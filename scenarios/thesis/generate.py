@@ -42,7 +42,7 @@ def load_material(name):
         clump=toml_value(grain["clump"]),
         scale=toml_value(grain["scale"]),
         # experimental phi and the bulk density (Table 4.1) for `granular compare`
-        phi=t["reference"]["experimental"]["friction_angle"],
+        phi=t["reference"]["experimental"]["friction_angle_secant"],
         bulk=t["targets"]["bulk_density"],
         note=(f"kn = ks = {k / 1e3:g} kN/m per entity, {mat['density']:g} kg/m^3, mu {mat['friction']:.2f}, "
               f"{name}-steel tan({steel} deg) = {math.tan(math.radians(steel)):.3f}"),

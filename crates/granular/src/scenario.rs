@@ -751,6 +751,23 @@ pub struct StageSpec {
     /// Wall motions set at the start of the stage.
     #[serde(default)]
     pub motion: Vec<MotionSpec>,
+    /// Material properties changed at the start of the stage (PFC's `property` between
+    /// stages: a sample packed with a low friction, then given its own).
+    #[serde(default)]
+    pub materials: Vec<StageMaterialSpec>,
+}
+
+/// `[[stages.materials]]`: a material's friction changed from the stage start on.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StageMaterialSpec {
+    /// The material's name.
+    pub name: String,
+    /// Its friction coefficient from the stage start on (a `[[pairs]]` friction of the
+    /// material still overrides it for that pair).
+    pub friction: Option<f64>,
+    /// Its rolling-resistance coefficient from the stage start on.
+    pub rolling_friction: Option<f64>,
 }
 
 fn default_check_every() -> u64 {

@@ -2,7 +2,7 @@
 //! lab's measurements meet their targets. The particle density by the density iteration (always,
 //! with a `bulk_density` target); then kn (and ks with it, their ratio kept) against
 //! `confined_modulus` (E' is linear in kn: Sec. 4.4), the particle friction against
-//! `friction_angle`, the grain-steel friction against `wall_friction_angle` and the rolling
+//! `friction_angle_secant` or `friction_angle` (whichever has a target), the grain-steel friction against `wall_friction_angle` and the rolling
 //! friction against `repose_angle`. Each is a one-dimensional search: a proportional first step
 //! for kn, a fixed step for the coefficients, then the secant through the last two evaluations,
 //! kept inside the bracket once one is found (the Illinois rule). Every evaluation is a lab run
@@ -22,30 +22,40 @@ use std::collections::BTreeMap;
 pub enum Free {
     /// kn and ks of the grain (their ratio kept) -> `confined_modulus`.
     Kn,
-    /// The particle friction -> `friction_angle`.
+    /// The particle friction -> `friction_angle_secant` (or `friction_angle`).
     Friction,
     /// The grain-steel friction -> `wall_friction_angle`.
     SteelFriction,
     /// The rolling friction -> `repose_angle`.
     RollingFriction,
+    /// PFC's local damping of every test -> `repose_angle` (a heap's flow is damped by it:
+    /// corn's draw-down heap stands at 34.6 deg at 0.7 and 22.7 deg at 0.3), where rolling
+    /// friction, which only steepens a heap, cannot bring it down.
+    LocalDamping,
 }
 
 impl Free {
     /// Every free parameter, in the order they are fitted.
-    pub const ALL: [Free; 4] = [
+    pub const ALL: [Free; 5] = [
         Free::Kn,
         Free::Friction,
         Free::SteelFriction,
         Free::RollingFriction,
+        Free::LocalDamping,
     ];
 
-    /// The quantity it is fitted against.
-    pub fn quantity(self) -> &'static str {
+    /// The quantity it is fitted against in material `m`: the particle friction against
+    /// `friction_angle_secant` (the thesis's and BS 1377's measure) when `m` has that target,
+    /// else against `friction_angle` (the envelope on the shear plane's stress).
+    pub fn quantity(self, m: &LabMaterial) -> &'static str {
         match self {
             Free::Kn => "confined_modulus",
+            Free::Friction if m.targets.contains_key("friction_angle_secant") => {
+                "friction_angle_secant"
+            }
             Free::Friction => "friction_angle",
             Free::SteelFriction => "wall_friction_angle",
-            Free::RollingFriction => "repose_angle",
+            Free::RollingFriction | Free::LocalDamping => "repose_angle",
         }
     }
 
@@ -54,7 +64,7 @@ impl Free {
         match self {
             Free::Kn => 0.15 * target.abs(),
             Free::Friction | Free::SteelFriction => 1.0,
-            Free::RollingFriction => 2.0,
+            Free::RollingFriction | Free::LocalDamping => 2.0,
         }
     }
 
@@ -65,6 +75,7 @@ impl Free {
             Free::Friction => m.material.friction,
             Free::SteelFriction => m.steel.friction,
             Free::RollingFriction => m.material.rolling_friction,
+            Free::LocalDamping => m.simulation.local_damping,
         }
     }
 
@@ -80,6 +91,7 @@ impl Free {
             Free::Friction => m.material.friction = v,
             Free::SteelFriction => m.steel.friction = v,
             Free::RollingFriction => m.material.rolling_friction = v,
+            Free::LocalDamping => m.simulation.local_damping = v,
         }
         m
     }
@@ -90,6 +102,7 @@ impl Free {
             Free::Kn => (1e3, 1e10),
             Free::Friction | Free::SteelFriction => (0.0, 2.0),
             Free::RollingFriction => (0.0, 1.0),
+            Free::LocalDamping => (0.0, 0.95),
         }
     }
 
@@ -173,7 +186,7 @@ pub fn measure(
     }
     let v = match quantity {
         "confined_modulus" => oedometer::oedometer_test(m, porosity)?.0.confined_modulus,
-        "friction_angle" | "wall_friction_angle" => {
+        "friction_angle" | "friction_angle_secant" | "wall_friction_angle" => {
             let steel = quantity == "wall_friction_angle";
             let tests = m
                 .shear_box
@@ -181,7 +194,12 @@ pub fn measure(
                 .par_iter()
                 .map(|&s| shear_box::shear_test(m, s, steel, porosity).map(|t| t.0))
                 .collect::<Result<Vec<_>, _>>()?;
-            shear_box::envelope(if steel { "steel" } else { "grain" }, tests)?.friction_angle_deg
+            let r = shear_box::envelope(if steel { "steel" } else { "grain" }, tests)?;
+            if quantity == "friction_angle_secant" {
+                r.secant_angle_deg
+            } else {
+                r.friction_angle_deg
+            }
         }
         "repose_angle" => {
             let heaps = m
@@ -228,7 +246,7 @@ pub fn search_within(
     memo: &mut Memo,
     save: Save,
 ) -> Result<Fitted, Error> {
-    let q = p.quantity();
+    let q = p.quantity(m);
     let (lo, hi) = p.range();
     let mut evals: Vec<Evaluation> = Vec::new();
     let mut v = p.get(m);
@@ -340,7 +358,7 @@ fn fit_in_order(
         let f = search(
             &current,
             p,
-            target(p.quantity())?,
+            target(p.quantity(&current))?,
             porosity,
             spec.max_evaluations,
             memo,

@@ -83,6 +83,10 @@ pub struct LabSimulation {
     pub seed: u64,
     /// Mean unbalanced-force ratio of a settled sample.
     pub settle_ratio: f64,
+    /// The grain's friction while the density, oedometer and shear-box samples are rained and
+    /// packed (PFC practice for a denser packing); each test then runs at the grain's own
+    /// friction (the heap, formed by flow, always at its own). None: packed at its own.
+    pub fill_friction: Option<f64>,
 }
 
 impl Default for LabSimulation {
@@ -93,6 +97,7 @@ impl Default for LabSimulation {
             safety_factor: 0.8,
             seed: 1,
             settle_ratio: 1e-4,
+            fill_friction: None,
         }
     }
 }
@@ -312,12 +317,13 @@ fn positive(path: KeyPath, v: f64, what: &str) -> Result<(), Bad> {
 }
 
 /// The quantity names of calibration.json, with their units.
-pub const QUANTITIES: [(&str, &str); 8] = [
+pub const QUANTITIES: [(&str, &str); 9] = [
     ("bulk_density", "kg/m^3"),
     ("porosity", "1"),
     ("coordination", "contacts per grain"),
     ("confined_modulus", "Pa"),
     ("friction_angle", "deg"),
+    ("friction_angle_secant", "deg"),
     ("cohesion", "Pa"),
     ("wall_friction_angle", "deg"),
     ("repose_angle", "deg"),
@@ -433,6 +439,13 @@ impl LabMaterial {
                 s.settle_ratio
             ),
         )?;
+        if let Some(f) = s.fill_friction {
+            need(
+                f.is_finite() && f >= 0.0,
+                sp.k("fill_friction"),
+                format!("{f} is invalid: expected a friction coefficient >= 0"),
+            )?;
+        }
         let names: Vec<&str> = QUANTITIES.iter().map(|q| q.0).collect();
         let targets = std::iter::once((r("targets"), &self.targets))
             .chain(self.reference.iter().map(|(k, v)| (r("reference").k(k), v)));
@@ -471,7 +484,18 @@ impl LabMaterial {
         )?;
         count_in(p.k("max_evaluations"), f.max_evaluations, 2, 50, "")?;
         for (i, free) in f.free.iter().enumerate() {
-            let q = free.quantity();
+            let q = free.quantity(self);
+            if let Some(other) = f.free[..i]
+                .iter()
+                .find(|e| *e != free && e.quantity(self) == q)
+            {
+                return Err((
+                    p.k("free").i(i),
+                    format!(
+                        "{free:?} and {other:?} are both fitted against {q}: expected one of them"
+                    ),
+                ));
+            }
             need(
                 f.free[..i].iter().all(|e| e != free),
                 p.k("free").i(i),
@@ -674,6 +698,28 @@ impl LabMaterial {
             );
         }
         t
+    }
+
+    /// The material a sample is rained and packed with: the grain's friction at
+    /// `simulation.fill_friction` when it is given.
+    pub fn packing(&self) -> LabMaterial {
+        let mut p = self.clone();
+        if let Some(f) = self.simulation.fill_friction {
+            p.material.friction = f;
+        }
+        p
+    }
+
+    /// The `[[stages.materials]]` entry that gives a packed sample the grain's own friction
+    /// back from a stage on (empty without a fill friction).
+    pub fn unpacking(&self) -> String {
+        match self.simulation.fill_friction {
+            Some(_) => format!(
+                "  [[stages.materials]]\n  name = \"{}\"\n  friction = {:?}\n",
+                self.material.name, self.material.friction
+            ),
+            None => String::new(),
+        }
     }
 
     /// A `[[particles]]` entry raining `count` grains into `region` (with its own seed).

@@ -195,6 +195,7 @@ pub fn calibrate(
         ("coordination", last.coordination),
         ("confined_modulus", oedometer.confined_modulus),
         ("friction_angle", shear.friction_angle_deg),
+        ("friction_angle_secant", shear.secant_angle_deg),
         ("cohesion", shear.cohesion),
         ("repose_angle", repose.angle_deg),
     ];

@@ -66,7 +66,7 @@ pub fn scenario(m: &LabMaterial, porosity: f64) -> String {
         hi = o.max_stress,
         c = o.cycles,
     );
-    t += &m.sections(m.simulation.seed, "");
+    t += &m.packing().sections(m.simulation.seed, "");
     t += &format!(
         "[[walls]]\nname = \"box\"\n  [[walls.elements]]\n  type = \"box\"\n  material = \"steel\"\n  lo = [0.0, 0.0]\n  hi = [{w:?}, {top:?}]\n\n\
          [[walls]]\nname = \"lid\"\nposition = [{half:?}, {lid_y:?}]\nservo = {{ axis = \"y\", target_stress = {lo:?}, length = {w:?}, direction = -1, max_speed = {v:?} }}\n  [[walls.elements]]\n  type = \"segment\"\n  part = \"plate\"\n  material = \"steel\"\n  start = [0.0, {lid_y:?}]\n  end = [{w:?}, {lid_y:?}]\n\n",
@@ -81,7 +81,7 @@ pub fn scenario(m: &LabMaterial, porosity: f64) -> String {
         "[[stages]]\nname = \"fall\"\ntype = \"run\"\nduration = {:?}\n\n",
         fall_time(m, rain_h).max(approach)
     );
-    let settle = |name: &str, target: Option<f64>| {
+    let settle = |name: &str, target: Option<f64>, materials: &str| {
         let motion = match target {
             Some(s) => format!("  [[stages.motion]]\n  wall = \"lid\"\n  target_stress = {s:?}\n"),
             None => format!(
@@ -90,14 +90,16 @@ pub fn scenario(m: &LabMaterial, porosity: f64) -> String {
             ),
         };
         format!(
-            "[[stages]]\nname = \"{name}\"\ntype = \"settle\"\nratio = {:?}\ncheck_every = 500\nmin_steps = 2000\nmax_steps = 1000000\n{motion}\n",
+            "[[stages]]\nname = \"{name}\"\ntype = \"settle\"\nratio = {:?}\ncheck_every = 500\nmin_steps = 2000\nmax_steps = 1000000\n{motion}{materials}\n",
             m.simulation.settle_ratio
         )
     };
-    t += &settle("seat", None);
+    // Seated at the fill friction (a packing under the lower stress), loaded at the grain's own.
+    t += &settle("seat", None, "");
     for c in 1..=o.cycles {
-        t += &settle(&format!("load{c}"), Some(o.max_stress));
-        t += &settle(&format!("unload{c}"), Some(o.min_stress));
+        let materials = if c == 1 { m.unpacking() } else { String::new() };
+        t += &settle(&format!("load{c}"), Some(o.max_stress), &materials);
+        t += &settle(&format!("unload{c}"), Some(o.min_stress), "");
     }
     t += "[output]\nrecord_every = 200\ncheckpoint_every = 1000000000\n";
     t

@@ -26,6 +26,9 @@ pub struct ShearTest {
     pub peak_displacement: f64,
     /// atan(peak / normal stress on the plane) [deg].
     pub peak_angle_deg: f64,
+    /// atan(peak / the lid's target stress) [deg]: the secant on the applied (nominal) normal
+    /// stress, as BS 1377 and the thesis (Fig. 4.12: one test at 2 kPa) take it.
+    pub nominal_angle_deg: f64,
     /// Largest departure of the lid's stress (moving mean, as the peak) from its target during
     /// the shear, relative.
     pub servo_max_error: f64,
@@ -55,6 +58,9 @@ pub struct ShearResult {
     /// Envelope intercept [Pa] (cohesion; adhesion on steel), of peak shear stress against the
     /// normal stress on the plane.
     pub cohesion: f64,
+    /// The mean over the tests of the secant on the applied normal stress [deg]
+    /// ([`ShearTest::nominal_angle_deg`]): the measure the thesis's and BS 1377's angles are.
+    pub secant_angle_deg: f64,
 }
 
 /// The shear box's scenario at normal stress `sigma`; `steel`: the lower half a steel plate.
@@ -96,7 +102,7 @@ pub fn scenario(m: &LabMaterial, sigma: f64, steel: bool, porosity: f64) -> Stri
         d = b.displacement,
         v = b.speed,
     );
-    t += &m.sections(m.simulation.seed, "");
+    t += &m.packing().sections(m.simulation.seed, "");
     t += &lower;
     t += &format!(
         "[[walls]]\nname = \"upper\"\n  [[walls.elements]]\n  type = \"segment\"\n  part = \"left\"\n  material = \"steel\"\n  start = [0.0, {up:?}]\n  end = [0.0, {top:?}]\n  [[walls.elements]]\n  type = \"segment\"\n  part = \"right\"\n  material = \"steel\"\n  start = [{l:?}, {top:?}]\n  end = [{l:?}, {up:?}]\n"
@@ -115,12 +121,13 @@ pub fn scenario(m: &LabMaterial, sigma: f64, steel: bool, porosity: f64) -> Stri
     t += &format!(
         "[[stages]]\nname = \"fall\"\ntype = \"run\"\nduration = {:?}\n\n\
          [[stages]]\nname = \"consolidate\"\ntype = \"settle\"\nratio = {:?}\ncheck_every = 500\nmin_steps = 2000\nmax_steps = 1000000\n  [[stages.motion]]\n  wall = \"lid\"\n  max_speed = {LID_SPEED:?}\n\n\
-         [[stages]]\nname = \"shear\"\ntype = \"run\"\nduration = {:?}\n  [[stages.motion]]\n  wall = \"upper\"\n  velocity = [{v:?}, 0.0, 0.0]\n  [[stages.motion]]\n  wall = \"lid\"\n  velocity = [{v:?}, 0.0, 0.0]\n\n\
+         [[stages]]\nname = \"shear\"\ntype = \"run\"\nduration = {:?}\n  [[stages.motion]]\n  wall = \"upper\"\n  velocity = [{v:?}, 0.0, 0.0]\n  [[stages.motion]]\n  wall = \"lid\"\n  velocity = [{v:?}, 0.0, 0.0]\n{unpack}\n\
          [output]\nrecord_every = 100\ncheckpoint_every = 1000000000\n",
         fall_time(m, rain_lo + rain_h).max(approach),
         m.simulation.settle_ratio,
         b.displacement / b.speed,
         v = b.speed,
+        unpack = m.unpacking(),
     );
     t
 }
@@ -206,6 +213,7 @@ pub fn measure(m: &LabMaterial, run: &LabRun, sigma: f64, steel: bool) -> Result
         peak_shear_stress: peak.0,
         peak_displacement: curve[peak.1][0],
         peak_angle_deg: (peak.0 / plane_stress).atan().to_degrees(),
+        nominal_angle_deg: (peak.0 / sigma).atan().to_degrees(),
         servo_max_error,
         servo_max_raw_error,
         consolidated: run.stage("consolidate").converged == Some(true),
@@ -236,10 +244,12 @@ pub fn envelope(variant: &str, tests: Vec<ShearTest>) -> Result<ShearResult, Err
     let y: Vec<f64> = tests.iter().map(|t| t.peak_shear_stress).collect();
     let (c, slope) = fit_line(&x, &y)
         .ok_or_else(|| Error::Run("the envelope needs two different normal stresses".into()))?;
+    let secant = tests.iter().map(|t| t.nominal_angle_deg).sum::<f64>() / tests.len() as f64;
     Ok(ShearResult {
         variant: variant.into(),
         tests,
         friction_angle_deg: slope.atan().to_degrees(),
         cohesion: c,
+        secant_angle_deg: secant,
     })
 }

@@ -16,7 +16,9 @@ mod stages;
 pub use checkpoint::{read_checkpoint, write_checkpoint, CHECKPOINT_FILE};
 pub use loads::{apply_side_friction, remove_excess};
 pub use progress::{text_hash, Progress, RemovalLog, StageLog};
-pub use stages::{apply_stage_motions, place_blades, stage_len, stage_state, StageState};
+pub use stages::{
+    apply_stage_materials, apply_stage_motions, place_blades, stage_len, stage_state, StageState,
+};
 
 use crate::build::build_state;
 use crate::frame::frame_of;
@@ -436,6 +438,7 @@ fn drive(
         if !p.stage_started {
             let state = cpu.state_mut().expect("uploaded");
             apply_stage_motions(s, p.stage, state)?;
+            apply_stage_materials(s, p.stage, state)?;
             let placed = place_blades(s, p.stage, state)?;
             let struck_off = match s.stages[p.stage].strike_off {
                 Some(level) => {

@@ -1,4 +1,4 @@
-//! The stages of a run: applying a stage's motions, deciding whether it is done (steps,
+//! The stages of a run: applying a stage's motions and material changes, deciding whether it is done (steps,
 //! duration, or a settled unbalanced-force ratio) and how many steps are left.
 
 use super::Progress;
@@ -26,6 +26,22 @@ pub fn apply_stage_motions(s: &Scenario, stage: usize, state: &mut State) -> Res
             }
         }
     }
+    Ok(())
+}
+
+/// Sets the material properties the stage changes, and resolves the pair table again.
+pub fn apply_stage_materials(s: &Scenario, stage: usize, state: &mut State) -> Result<(), Error> {
+    let changes = &s.stages[stage].materials;
+    if changes.is_empty() {
+        return Ok(());
+    }
+    for c in changes {
+        let id = state.materials.id(&c.name)? as usize;
+        let m = &mut state.materials.materials[id];
+        m.friction = c.friction.unwrap_or(m.friction);
+        m.rolling_friction = c.rolling_friction.unwrap_or(m.rolling_friction);
+    }
+    state.materials.resolve()?;
     Ok(())
 }
 

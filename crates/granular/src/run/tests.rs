@@ -247,3 +247,101 @@ fn a_run_paused_at_each_stage_end_is_the_straight_run() {
     );
     assert_eq!(staged.state().state_hash(), straight.state().state_hash());
 }
+
+/// A stage's material change acts from its first step: a two-disk clump lying on a floor under
+/// gravity tilted 20 deg stays where friction 0.5 > tan 20 deg holds it, and once the next stage
+/// sets its friction to 0 it slides without rotating at a = g sin 20 deg (no damping acts on
+/// it then: the local damping is 0 and a frictionless slide keeps both contacts at rest
+/// normally).
+#[test]
+fn a_stage_material_change_lets_a_held_clump_slide_at_g_sin_theta() {
+    let theta = 20f64.to_radians();
+    let g = 9.81;
+    let text = format!(
+        r#"[input]
+version = 1
+[simulation]
+time_step = 1e-5
+local_damping = 0.0
+gravity = [{gx:?}, {gy:?}]
+[[materials]]
+name = "grain"
+density = 1000.0
+kn = 1.0e5
+ks = 1.0e5
+friction = 0.5
+normal_damping = 0.5
+shear_damping = 0.5
+[[materials]]
+name = "steel"
+rigid = true
+friction = 0.5
+[[clumps]]
+name = "pair"
+disks = [[0.0, 0.0, 2.0e-3], [4.0e-3, 0.0, 2.0e-3]]
+[[walls]]
+name = "floor"
+  [[walls.elements]]
+  type = "segment"
+  material = "steel"
+  start = [1.0, 0.0]
+  end = [-1.0, 0.0]
+[[particles]]
+material = "grain"
+region = [[0.0, 0.0], [0.03, 0.009]]
+count = 1
+clump = "pair"
+scale = {{ min = 1.0, max = 1.0 }}
+[[stages]]
+name = "hold"
+type = "run"
+steps = 20000
+[[stages]]
+name = "slide"
+type = "run"
+steps = 10000
+  [[stages.materials]]
+  name = "grain"
+  friction = 0.0
+[output]
+record_every = 1000
+"#,
+        gx = g * theta.sin(),
+        gy = -g * theta.cos()
+    );
+    let s = scenario::parse("slide.toml", &text).unwrap();
+    let mut run = Run::new(s, text.clone(), "slide.toml", "cpu", 1, "f64").unwrap();
+    #[derive(Default)]
+    struct Starts(Vec<(f64, f64, f64, f64)>);
+    impl Observer for Starts {
+        fn stage_started(&mut self, v: &View) {
+            let b = &v.state.particles.bodies;
+            self.0
+                .push((v.state.time, b.vel[0].x, b.pos[0].x, b.omega[0]));
+        }
+    }
+    let mut starts = Starts::default();
+    run.advance(&mut starts, None).unwrap();
+    let (hold, slide) = (starts.0[0], starts.0[1]);
+    let b = &run.state().particles.bodies;
+    // Held: landed and at rest on the slope (friction 0.5 against the 0.36 it needs).
+    assert!(
+        slide.1.abs() < 1e-6,
+        "still moving at the slide's start: {}",
+        slide.1
+    );
+    assert!(
+        (slide.2 - hold.2).abs() < 2e-3,
+        "it moved {} m while held",
+        slide.2 - hold.2
+    );
+    let t = run.state().time - slide.0;
+    let a = (b.vel[0].x - slide.1) / t;
+    let expected = g * theta.sin();
+    assert!(
+        (a / expected - 1.0).abs() < 1e-3,
+        "slid at {a} m/s^2, expected g sin 20 = {expected}"
+    );
+    assert!(b.omega[0].abs() < 1e-6, "it rotated: {}", b.omega[0]);
+    assert_eq!(run.state().materials.pair(0, 1).friction, 0.0);
+}

@@ -79,6 +79,40 @@ pub(super) fn stages(s: &Scenario) -> Result<(), Invalid> {
         if let Some(y) = st.strike_off {
             finite(p.k("strike_off"), y)?;
         }
+        for (k, m) in st.materials.iter().enumerate() {
+            let p = p.k("materials").i(k);
+            if !s.materials.iter().any(|mat| mat.name == m.name) {
+                return bad(
+                    p.k("name"),
+                    format!("\"{}\" is not defined in [[materials]]", m.name),
+                );
+            }
+            if st.materials[..k]
+                .iter()
+                .any(|earlier| earlier.name == m.name)
+            {
+                return bad(
+                    p.k("name"),
+                    format!(
+                        "\"{}\" is changed twice in this stage: expected one entry per material",
+                        m.name
+                    ),
+                );
+            }
+            if m.friction.is_none() && m.rolling_friction.is_none() {
+                return bad(p, "missing: friction or rolling_friction");
+            }
+            if let Some(f) = m.friction {
+                non_negative(p.k("friction"), f, "a friction coefficient")?;
+            }
+            if let Some(f) = m.rolling_friction {
+                non_negative(
+                    p.k("rolling_friction"),
+                    f,
+                    "a rolling-resistance coefficient",
+                )?;
+            }
+        }
         for (k, m) in st.motion.iter().enumerate() {
             let p = p.k("motion").i(k);
             // The last of two motions of one wall won silently (hostile pass D5).
