@@ -133,8 +133,22 @@ fn a_frictionless_fill_packs_denser_and_more_coordinated() {
     let packed =
         material_of(&small_corn().replace("[simulation]\n", "[simulation]\nfill_friction = 0.0\n"));
     assert_eq!(packed.simulation.fill_friction, Some(0.0));
-    let text = lab::density::scenario(&packed, 855.0);
-    assert!(text.contains("[[stages.materials]]\n  name = \"corn\"\n  friction = 0.1\n"));
+    let scenario = lab::density::scenario(&packed, 855.0);
+    assert!(scenario.contains("[[stages.materials]]\n  name = \"corn\"\n  friction = 0.1\n"));
+    let file = scratch("fill_friction").join("density.toml");
+    std::fs::write(&file, &scenario).unwrap();
+    let o = run(&["check", file.to_str().unwrap(), "--no-timing"]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    assert!(
+        text(&o).contains("stage:      settle: settle to ratio"),
+        "{}",
+        text(&o)
+    );
+    assert!(
+        text(&o).contains("; sets corn friction 0.1\n"),
+        "{}",
+        text(&o)
+    );
     let mut at_own = None;
     let a = lab::density::density_test(&own, None, &mut |_, _| {}).unwrap();
     let b = lab::density::density_test(&packed, None, &mut |_, run| {

@@ -237,7 +237,26 @@ pub fn check(args: &CheckArgs) -> Result<(), CliError> {
         } else {
             format!("; moves {}", motions.join(", "))
         };
-        println!("  stage:      {}: {what}{motions}", st.name);
+        let changes: Vec<String> = st
+            .materials
+            .iter()
+            .map(|m| {
+                let mut c = Vec::new();
+                if let Some(f) = m.friction {
+                    c.push(format!("friction {f}"));
+                }
+                if let Some(f) = m.rolling_friction {
+                    c.push(format!("rolling friction {f}"));
+                }
+                format!("{} {}", m.name, c.join(", "))
+            })
+            .collect();
+        let changes = if changes.is_empty() {
+            String::new()
+        } else {
+            format!("; sets {}", changes.join("; "))
+        };
+        println!("  stage:      {}: {what}{motions}{changes}", st.name);
     }
     println!("  steps:      {lo} to {hi} (settle stages end at equilibrium)");
     if !args.no_timing && n > 0 {
