@@ -1,11 +1,13 @@
 //! The automatic fit: free parameters tuned, one at a time in the thesis's order, until the
 //! lab's measurements meet their targets. The particle density by the density iteration (always,
 //! with a `bulk_density` target); then kn (and ks with it, their ratio kept) against
-//! `confined_modulus` (E' is linear in kn: Sec. 4.4), the particle friction against
-//! `friction_angle_secant` or `friction_angle` (whichever has a target), the grain-steel friction against `wall_friction_angle` and the rolling
-//! friction against `repose_angle`. Each is a one-dimensional search: a proportional first step
-//! for kn, a fixed step for the coefficients, then the secant through the last two evaluations,
-//! kept inside the bracket once one is found (the Illinois rule). Every evaluation is a lab run
+//! `confined_modulus` (the thesis found E' linear in kn, Sec. 4.4; here it is at small
+//! strains), the particle friction against `friction_angle_secant` or `friction_angle`
+//! (whichever has a target), the grain-steel friction against `wall_friction_angle` and the
+//! rolling friction or the local damping against `repose_angle`. Each is a one-dimensional
+//! search: a proportional first step for kn, a fixed step for the coefficients, then the secant
+//! through the last two evaluations, kept inside the bracket once one is found (the Illinois
+//! rule). Every evaluation is a lab run
 //! (or the envelope's three) at a parameter set; evaluations are kept by the exact material
 //! they ran with, so a fit interrupted and started again repeats none and ends the same.
 

@@ -1,5 +1,5 @@
-//! The stages of a run: applying a stage's motions and material changes, deciding whether it is done (steps,
-//! duration, or a settled unbalanced-force ratio) and how many steps are left.
+//! The stages of a run: applying a stage's motions and material changes, deciding whether it
+//! is done (steps, duration, or a settled unbalanced-force ratio) and how many steps are left.
 
 use super::Progress;
 use crate::build;
