@@ -9,10 +9,10 @@
 //!
 //! Tests: `density` (one round at the file's particle density), `oedometer`, `shear` (grain on
 //! grain over `shear_box.normal_stresses`, or at `--stress` alone), `shear-steel`, `repose`
-//! (over `repose.seeds`). The
-//! other tests are sized with `--porosity` (default: the file's packed porosity 0.2, as
-//! `granular calibrate --scenarios-only` sizes them). Prints the test's result as JSON (the
-//! same fields as calibration.json's details).
+//! (over `repose.seeds`). The other tests are sized with `--porosity` (default: the file's
+//! packed porosity 0.2, as `granular calibrate --scenarios-only` sizes them). `--set` takes the
+//! keys of `granular run --set` (`scenario::with_overrides`). Prints the test's result as JSON
+//! (the same fields as calibration.json's details).
 
 use granular::lab::{density, material, oedometer, repose, shear_box};
 use rayon::prelude::*;
@@ -40,16 +40,16 @@ fn study() -> Result<String, String> {
         _ => return Err(usage.into()),
     };
     let text = std::fs::read_to_string(&file).map_err(|e| format!("{file}: {e}"))?;
-    let mut doc: toml_edit::DocumentMut = text.parse().map_err(|e| format!("{file}: {e}"))?;
     let mut porosity = density::PACKED_POROSITY;
     let mut stress: Option<f64> = None;
+    let mut sets = Vec::new();
     let mut rest = args[2..].iter();
     while let Some(a) = rest.next() {
         let value = rest
             .next()
             .ok_or_else(|| format!("{a}: expected a value after it; {usage}"))?;
         match a.as_str() {
-            "--set" => set(&mut doc, value)?,
+            "--set" => sets.push(value.clone()),
             "--porosity" => {
                 porosity = value
                     .parse()
@@ -69,8 +69,9 @@ fn study() -> Result<String, String> {
             other => return Err(format!("{other}: unknown option; {usage}")),
         }
     }
-    let m = material::parse(&file, &doc.to_string()).map_err(|e| e.to_string())?;
-    let json = |v: &dyn erased::Json| v.json();
+    // The CLI's `--set` on the material file's text (dotted keys, TOML values).
+    let text = granular::scenario::with_overrides(&text, &sets)?;
+    let m = material::parse(&file, &text).map_err(|e| e.to_string())?;
     let out = match test.as_str() {
         "density" => json(&density::density_test(&m, None, &mut |_, _| {}).map_err(s)?),
         "oedometer" => json(&oedometer::oedometer_test(&m, porosity).map_err(s)?.0),
@@ -105,35 +106,7 @@ fn s(e: granular::Error) -> String {
     e.to_string()
 }
 
-/// `KEY=VALUE`: a dotted key of the material file set to a TOML value.
-fn set(doc: &mut toml_edit::DocumentMut, kv: &str) -> Result<(), String> {
-    let (key, value) = kv
-        .split_once('=')
-        .ok_or_else(|| format!("--set {kv}: expected KEY=VALUE"))?;
-    let value: toml_edit::Value = value
-        .parse()
-        .map_err(|e| format!("--set {kv}: the value is not TOML: {e}"))?;
-    let path: Vec<&str> = key.split('.').collect();
-    let (last, tables) = path.split_last().expect("split gives one part");
-    let mut item = doc.as_item_mut();
-    for t in tables {
-        item = &mut item[*t];
-        if item.is_none() {
-            *item = toml_edit::table();
-        }
-    }
-    item[*last] = toml_edit::value(value);
-    Ok(())
-}
-
-mod erased {
-    /// Anything serialisable, as JSON text.
-    pub trait Json {
-        fn json(&self) -> String;
-    }
-    impl<T: serde::Serialize> Json for T {
-        fn json(&self) -> String {
-            serde_json::to_string_pretty(self).expect("a result serialises")
-        }
-    }
+/// A result as pretty JSON.
+fn json<T: serde::Serialize>(v: &T) -> String {
+    serde_json::to_string_pretty(v).expect("a result serialises")
 }

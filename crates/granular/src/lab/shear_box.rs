@@ -3,7 +3,8 @@
 //! shear stress is the horizontal force on the fixed lower half over the nominal area (length x
 //! thickness); its peak (over a moving mean of about 0.5 mm of travel) against the normal
 //! stress on the shear plane at each lid stress gives the Mohr-Coulomb envelope
-//! tau = c + sigma tan(phi) by least squares. In the steel
+//! tau = c + sigma tan(phi) by least squares, and beside it the secant on the applied (lid's)
+//! stress, the thesis's and BS 1377's measure. In the steel
 //! variant the lower half is a steel plate: the envelope's angle is the material-steel friction
 //! angle. Flanges at the shear plane keep the grains in the box as the halves part.
 
