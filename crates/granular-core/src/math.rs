@@ -27,6 +27,13 @@ pub fn perp(n: Vec2) -> Vec2 {
 #[inline(always)]
 pub fn rotate(v: Vec2, angle: Real) -> Vec2 {
     let (s, c) = angle.sin_cos();
+    rotate_by(v, s, c)
+}
+
+/// Rotates `v` by the angle whose sine and cosine are `s` and `c` (the same bits as [`rotate`]
+/// of that angle).
+#[inline(always)]
+pub fn rotate_by(v: Vec2, s: Real, c: Real) -> Vec2 {
     Vec2::new(c * v.x - s * v.y, s * v.x + c * v.y)
 }
 

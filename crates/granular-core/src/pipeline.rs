@@ -6,7 +6,7 @@
 
 use crate::broad_phase;
 use crate::error::{GranularError, Result};
-use crate::integrate::{critical_time_step, wall_stage};
+use crate::integrate::{coupled_critical_time_step, critical_time_step, wall_stage};
 use crate::math::Real;
 use crate::state::{State, TimeStep};
 use crate::sweep::{forces_and_bodies, NextKinematics, SweepParams};
@@ -88,14 +88,24 @@ impl CpuPipeline {
             }
         };
         if state.dt == 0.0 {
-            let critical = critical_time_step(
-                &state.particles,
-                &state.materials,
-                &state.walls,
-                &state.contacts,
-            );
-            state.dt = match state.params.time_step {
-                TimeStep::Fixed(dt) => {
+            state.dt = match (state.params.time_step, automatic_step(state)) {
+                (_, Some((safety, critical))) => {
+                    if !critical.is_finite() {
+                        return Err(GranularError::invalid(
+                            "time_step",
+                            "auto",
+                            "particles to estimate it from (or a fixed time step)",
+                        ));
+                    }
+                    safety * critical
+                }
+                (TimeStep::Fixed(dt), None) => {
+                    let critical = critical_time_step(
+                        &state.particles,
+                        &state.materials,
+                        &state.walls,
+                        &state.contacts,
+                    );
                     if dt > critical && !state.params.allow_unstable_time_step {
                         return Err(GranularError::invalid(
                             "time_step",
@@ -107,16 +117,7 @@ impl CpuPipeline {
                     }
                     dt
                 }
-                TimeStep::Auto { safety } => {
-                    if !critical.is_finite() {
-                        return Err(GranularError::invalid(
-                            "time_step",
-                            "auto",
-                            "particles to estimate it from (or a fixed time step)",
-                        ));
-                    }
-                    safety * critical
-                }
+                (_, None) => unreachable!("an automatic step always has an estimate"),
             };
         }
         Ok(displacements)
@@ -166,15 +167,9 @@ impl CpuPipeline {
         second_displacement: Real,
     ) -> Result<Real> {
         let params = state.params;
-        if let TimeStep::Auto { safety } = params.time_step {
-            if state.step % params.time_step_interval == 0 && state.step > 0 {
-                state.dt = safety
-                    * critical_time_step(
-                        &state.particles,
-                        &state.materials,
-                        &state.walls,
-                        &state.contacts,
-                    );
+        if state.step % params.time_step_interval == 0 && state.step > 0 {
+            if let Some((safety, critical)) = automatic_step(state) {
+                state.dt = safety * critical;
             }
         }
         let dt = state.dt;
@@ -278,4 +273,20 @@ fn kinetic(state: &State) -> Real {
             0.5 * b.mass[k] * b.vel[k].norm_squared() + 0.5 * b.inertia[k] * b.omega[k].powi(2)
         })
         .sum()
+}
+
+/// The safety factor and the critical estimate of an automatic time step (PFC's or the
+/// coupled bound); `None` for a fixed step.
+fn automatic_step(state: &State) -> Option<(Real, Real)> {
+    let (p, m, w, c) = (
+        &state.particles,
+        &state.materials,
+        &state.walls,
+        &state.contacts,
+    );
+    match state.params.time_step {
+        TimeStep::Coupled { safety } => Some((safety, coupled_critical_time_step(p, m, w, c))),
+        TimeStep::Auto { safety } => Some((safety, critical_time_step(p, m, w, c))),
+        TimeStep::Fixed(_) => None,
+    }
 }

@@ -18,6 +18,25 @@ pub enum TimeStep {
         /// Safety factor (PFC's default is 0.8).
         safety: Real,
     },
+    /// The coupled bound on the critical step
+    /// ([`coupled_critical_time_step`](crate::integrate::coupled_critical_time_step): 2 /
+    /// omega_max, each body's translations and rotation coupled) times a safety factor,
+    /// re-evaluated as contacts change: a step below the bound is stable, where PFC's estimate
+    /// keeps a margin of sqrt 2 to 2 that the safety factor then adds to.
+    Coupled {
+        /// Safety factor (0 < safety <= 1).
+        safety: Real,
+    },
+}
+
+impl TimeStep {
+    /// The safety factor of an automatic step, `None` for a fixed one.
+    pub fn safety(&self) -> Option<Real> {
+        match *self {
+            TimeStep::Fixed(_) => None,
+            TimeStep::Auto { safety } | TimeStep::Coupled { safety } => Some(safety),
+        }
+    }
 }
 
 /// Damping applied to the bodies' equations of motion.
@@ -75,7 +94,7 @@ impl SimParams {
         crate::error::check_finite("gravity.y", self.gravity.y)?;
         match self.time_step {
             TimeStep::Fixed(dt) => check_positive("time_step", dt)?,
-            TimeStep::Auto { safety } => {
+            TimeStep::Auto { safety } | TimeStep::Coupled { safety } => {
                 if !(safety > 0.0 && safety <= 1.0) {
                     return Err(GranularError::invalid(
                         "safety_factor",

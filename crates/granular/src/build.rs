@@ -3,7 +3,7 @@
 
 use crate::scenario::{
     self, root, ArmName, Axis, DistributionName, Dof, ElementType, FillMethod, KeyPath,
-    MassModelName, Named, Scenario, SizeSpec,
+    MassModelName, Named, Scenario, SizeSpec, TimeStepEstimate,
 };
 use granular_core::body::ClumpTemplate;
 use granular_core::contact::{LawKind, Material, MaterialTable, PairOverride};
@@ -254,9 +254,13 @@ pub fn build_state(s: &Scenario) -> std::result::Result<State, BuildError> {
         gravity: gravity(s),
         time_step: match (sim.time_step, sim.safety_factor) {
             (Some(dt), _) => TimeStep::Fixed(dt),
-            (None, f) => TimeStep::Auto {
-                safety: f.unwrap_or(0.8),
-            },
+            (None, f) => {
+                let safety = f.unwrap_or(0.8);
+                match sim.time_step_estimate.unwrap_or(TimeStepEstimate::Pfc) {
+                    TimeStepEstimate::Pfc => TimeStep::Auto { safety },
+                    TimeStepEstimate::Coupled => TimeStep::Coupled { safety },
+                }
+            }
         },
         allow_unstable_time_step: sim.allow_unstable_time_step,
         skin,

@@ -24,7 +24,8 @@ mod validate;
 pub use locate::*;
 pub use names::{
     ArmName, Axis, BackendName, DistributionName, Dof, ElementType, FillMethod, MassModelName,
-    Named, PrecisionName, Recorded, StageType, TransducerMethodName, VerticalStressName,
+    Named, PrecisionName, Recorded, StageType, TimeStepEstimate, TransducerMethodName,
+    VerticalStressName,
 };
 pub use overrides::*;
 pub use tools::*;
@@ -102,6 +103,9 @@ pub struct Simulation {
     pub time_step: Option<f64>,
     /// Safety factor of the automatic time step (0, 1].
     pub safety_factor: Option<f64>,
+    /// The critical step the automatic time step scales: "pfc" (PFC's estimate) or "coupled"
+    /// (the coupled bound, stable up to it); default "pfc".
+    pub time_step_estimate: Option<TimeStepEstimate>,
     /// Gravity vector [m/s^2].
     pub gravity: Option<[f64; 2]>,
     /// Rig tilt [rad]: gravity of magnitude `gravity_magnitude` rotated by this angle.
@@ -150,6 +154,7 @@ impl Default for Simulation {
         Simulation {
             time_step: None,
             safety_factor: None,
+            time_step_estimate: None,
             gravity: None,
             tilt: None,
             gravity_magnitude: 9.81,

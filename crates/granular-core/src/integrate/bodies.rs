@@ -9,7 +9,7 @@
 
 use crate::body::{DOF_ROT, DOF_X, DOF_Y};
 use crate::contact::store::PairSlot;
-use crate::math::{cross, omega_cross, rotate, Real, Vec2};
+use crate::math::{cross, omega_cross, rotate_by, Real, Vec2};
 use crate::state::BodyDamping;
 use crate::sweep::BODY_CHUNK;
 
@@ -362,14 +362,17 @@ fn integrate_chunk<const SINGLE: bool, const E: bool>(
         omega[k] = w_new;
         pos[k] += v_new * dt;
         angle[k] += w_new * dt;
-        // Move the pebbles with the body.
+        // Move the pebbles with the body; the rotation's sine and cosine once per body, not per
+        // pebble (they were a quarter of a clumped bed's step), and only where an offset needs it.
+        let mut rotation: Option<(Real, Real)> = None;
         for local in pebbles {
             let offset = offsets.get(local).copied().unwrap_or_else(Vec2::zeros);
             if offsets.is_empty() || (offset.x == 0.0 && offset.y == 0.0) {
                 pp[local] = pos[k];
                 pv[local] = v_new;
             } else {
-                let arm = rotate(offset, angle[k]);
+                let (s, co) = *rotation.get_or_insert_with(|| angle[k].sin_cos());
+                let arm = rotate_by(offset, s, co);
                 pp[local] = pos[k] + arm;
                 pv[local] = v_new + omega_cross(w_new, arm);
             }

@@ -7,5 +7,5 @@ pub mod walls;
 
 pub use bodies::BodyEnergy;
 pub(crate) use bodies::{BodyChunk, BodyStage, HandedSlot};
-pub use time_step::critical_time_step;
+pub use time_step::{coupled_critical_time_step, critical_time_step};
 pub use walls::{wall_stage, WallEnergy};

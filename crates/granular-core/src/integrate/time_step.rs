@@ -47,6 +47,21 @@ fn single_contact(materials: &MaterialTable, a: u32, b: u32, r: Real) -> (Real, 
 /// stiffer dashpot (issue 18: beta = 50 was stepped at the undamped estimate, blew up and was
 /// reported complete) scales the estimate down by margin (sqrt(1 + beta^2) - beta).
 pub fn dashpot_factor(materials: &MaterialTable) -> Real {
+    dashpot_factor_with(
+        materials,
+        |rigid_partner| if rigid_partner { 2.0 } else { Real::sqrt(2.0) },
+    )
+}
+
+/// The exact factor by which the dashpots shorten a step that is itself the stability limit:
+/// min over the pairs of (sqrt(1 + beta^2) - beta), at most 1.
+fn exact_dashpot_factor(materials: &MaterialTable) -> Real {
+    dashpot_factor_with(materials, |_| 1.0)
+}
+
+/// min over the pairs (not both rigid) of margin (sqrt(1 + beta^2) - beta), at most 1; the
+/// margin depends on whether one side of the pair is rigid.
+fn dashpot_factor_with(materials: &MaterialTable, margin: impl Fn(bool) -> Real) -> Real {
     let n = materials.len() as u32;
     let mut factor: Real = 1.0;
     for a in 0..n {
@@ -55,11 +70,7 @@ pub fn dashpot_factor(materials: &MaterialTable) -> Real {
             if rigid[0] && rigid[1] {
                 continue;
             }
-            let margin: Real = if rigid[0] || rigid[1] {
-                2.0
-            } else {
-                Real::sqrt(2.0)
-            };
+            let margin = margin(rigid[0] || rigid[1]);
             let p = materials.pair(a, b);
             for beta in [p.normal_damping, p.shear_damping] {
                 factor = factor.min(margin * ((1.0 + beta * beta).sqrt() - beta));
@@ -69,18 +80,29 @@ pub fn dashpot_factor(materials: &MaterialTable) -> Real {
     factor
 }
 
-/// The critical time step of the current configuration (without safety factor) [s];
-/// infinite when there are no particles.
-pub fn critical_time_step(
+/// One contact of a body, as the estimates see it: the normal and shear stiffness, the unit
+/// normal, the lever arm (contact point minus the body's centre of mass) and whether the
+/// partner is another body (else a wall).
+struct BodyContact {
+    body: usize,
+    kn: Real,
+    ks: Real,
+    n: Vec2,
+    arm: Vec2,
+    partner_is_body: bool,
+}
+
+/// Calls `visit` for both bodies of every touching pair slot and for the body of every touching
+/// wall slot, with the tangent stiffness of the contact's law at its overlap.
+fn for_each_contact(
     particles: &Particles,
     materials: &MaterialTable,
     walls: &WallSet,
     store: &ContactStore,
-) -> Real {
+    mut visit: impl FnMut(BodyContact),
+) {
     let pebbles = &particles.pebbles;
     let bodies = &particles.bodies;
-    let mut k = vec![Stiffness::default(); bodies.len()];
-    let mut touching = vec![false; bodies.len()];
     for i in 0..pebbles.len() {
         let bi = pebbles.body[i] as usize;
         for s in store.pairs.row(i) {
@@ -101,22 +123,16 @@ pub fn critical_time_step(
             let normal = p.law.normal(p, &g);
             let ks = p.law.shear_stiffness(p, &g, normal.force);
             let point = pebbles.pos[i] - n * (pebbles.radius[i] - 0.5 * g.overlap);
-            add(
-                &mut k[bi],
-                normal.tangent_stiffness,
-                ks,
-                n,
-                point - bodies.pos[bi],
-            );
-            add(
-                &mut k[bj],
-                normal.tangent_stiffness,
-                ks,
-                n,
-                point - bodies.pos[bj],
-            );
-            touching[bi] = true;
-            touching[bj] = true;
+            for b in [bi, bj] {
+                visit(BodyContact {
+                    body: b,
+                    kn: normal.tangent_stiffness,
+                    ks,
+                    n,
+                    arm: point - bodies.pos[b],
+                    partner_is_body: true,
+                });
+            }
         }
         for s in store.walls.row(i) {
             let slot = &store.walls.slots[s];
@@ -132,33 +148,63 @@ pub fn critical_time_step(
             let normal = p.law.normal(p, &g);
             let ks = p.law.shear_stiffness(p, &g, normal.force);
             let point = pebbles.pos[i] - hit.normal * (pebbles.radius[i] - 0.5 * g.overlap);
-            add(
-                &mut k[bi],
-                normal.tangent_stiffness,
+            visit(BodyContact {
+                body: bi,
+                kn: normal.tangent_stiffness,
                 ks,
-                hit.normal,
-                point - bodies.pos[bi],
-            );
-            touching[bi] = true;
+                n: hit.normal,
+                arm: point - bodies.pos[bi],
+                partner_is_body: false,
+            });
         }
     }
-    // The stiffest single contact each material can make (with any material, walls included).
-    let n_mat = materials.len() as u32;
+}
+
+/// The stiffest single contact pebble `p` can make (with any material, walls included), and
+/// its largest lever arm about its body's centre of mass: its distance from it plus its radius.
+fn stiffest_single_contact(
+    particles: &Particles,
+    materials: &MaterialTable,
+    b: usize,
+    p: usize,
+) -> (Real, Real, Real) {
+    let pebbles = &particles.pebbles;
+    let r = pebbles.radius[p];
+    let mut kn_max: Real = 0.0;
+    let mut ks_max: Real = 0.0;
+    for other in 0..materials.len() as u32 {
+        let (kn, ks) = single_contact(materials, pebbles.material[p], other, r);
+        kn_max = kn_max.max(kn);
+        ks_max = ks_max.max(ks);
+    }
+    let offset = (pebbles.pos[p] - particles.bodies.pos[b]).norm();
+    (kn_max, ks_max, offset)
+}
+
+/// The critical time step of the current configuration (without safety factor) [s];
+/// infinite when there are no particles.
+pub fn critical_time_step(
+    particles: &Particles,
+    materials: &MaterialTable,
+    walls: &WallSet,
+    store: &ContactStore,
+) -> Real {
+    let pebbles = &particles.pebbles;
+    let bodies = &particles.bodies;
+    let mut k = vec![Stiffness::default(); bodies.len()];
+    let mut touching = vec![false; bodies.len()];
+    for_each_contact(particles, materials, walls, store, |c| {
+        add(&mut k[c.body], c.kn, c.ks, c.n, c.arm);
+        touching[c.body] = true;
+    });
     let mut dt: Real = Real::INFINITY;
     for b in 0..bodies.len() {
         let mut s = k[b];
         for p in bodies.pebbles(b) {
             let r = pebbles.radius[p];
-            let mut kn_max: Real = 0.0;
-            let mut ks_max: Real = 0.0;
-            for other in 0..n_mat {
-                let (kn, ks) = single_contact(materials, pebbles.material[p], other, r);
-                kn_max = kn_max.max(kn);
-                ks_max = ks_max.max(ks);
-            }
+            let (kn_max, ks_max, offset) = stiffest_single_contact(particles, materials, b, p);
             // A single disk turns against the shear spring at arm r; a clump's pebble may load
             // either spring at up to its full distance from the centre of mass plus r.
-            let offset = (pebbles.pos[p] - bodies.pos[b]).norm();
             let krot = if offset == 0.0 {
                 ks_max * r * r
             } else {
@@ -186,4 +232,85 @@ pub fn critical_time_step(
         }
     }
     dt * dashpot_factor(materials)
+}
+
+/// The coupled bound on the critical time step (without safety factor) [s]: 2 / omega_max of
+/// the whole system's linearised contact stiffness, bounded from above body by body, so that a
+/// step below it is stable (for the central difference, undamped) and not only by PFC's rule.
+///
+/// A contact between bodies i and j with generalised directions g_i = (d, arm_i x d) (d the
+/// normal and the tangent, stiffness k_d) stores the energy 1/2 k_d (g_i . u_i - g_j . u_j)^2;
+/// since (a - b)(a - b)^T <= 2 (a a^T + b b^T), the system's stiffness K is at most the block
+/// diagonal of D_i = sum over i's contacts of c k_d g_i g_i^T (c = 2 against a body, 1 against
+/// a wall), and omega_max^2 <= max over bodies of the largest eigenvalue of M_i^-1/2 D_i
+/// M_i^-1/2 (M_i = diag(m, m, I)): the translations and the rotation coupled, as a clump's
+/// contacts couple them. The bound is exact for a disk on a wall (omega^2 = k / m) and for two
+/// equal disks (2 k / m); it is sqrt 2 above PFC's sqrt(m / k) where a body's degrees of
+/// freedom do not couple. A body without contacts is given its stiffest single contact, at
+/// its pebbles' largest arm, against a body, as PFC's estimate does (the first impact); dashpots
+/// shorten it by (sqrt(1 + beta^2) - beta), the exact factor (Belytschko & Hughes), without the
+/// margins PFC's estimate has.
+pub fn coupled_critical_time_step(
+    particles: &Particles,
+    materials: &MaterialTable,
+    walls: &WallSet,
+    store: &ContactStore,
+) -> Real {
+    let bodies = &particles.bodies;
+    let mut d = vec![nalgebra::Matrix3::<Real>::zeros(); bodies.len()];
+    let mut touching = vec![false; bodies.len()];
+    for_each_contact(particles, materials, walls, store, |c| {
+        let weight = if c.partner_is_body { 2.0 } else { 1.0 };
+        for (k, dir) in [(c.kn, c.n), (c.ks, perp(c.n))] {
+            let g = nalgebra::Vector3::new(dir.x, dir.y, cross(c.arm, dir));
+            d[c.body] += (weight * k) * g * g.transpose();
+        }
+        touching[c.body] = true;
+    });
+    let mut omega_squared: Real = 0.0;
+    for b in 0..bodies.len() {
+        let (m, inertia) = (bodies.mass[b], bodies.inertia[b]);
+        // The stiffest single contact against a body (k g g^T, |g|^2 in the mass metric
+        // 1 / m + arm^2 / I): a clump's pebble may load either spring at up to its distance from
+        // the centre of mass plus its radius; a centred disk turns only against the shear
+        // spring, at arm r.
+        let mut single: Real = 0.0;
+        for p in bodies.pebbles(b) {
+            let r = particles.pebbles.radius[p];
+            let (kn, ks, offset) = stiffest_single_contact(particles, materials, b, p);
+            let per_inertia = |arm: Real| {
+                if inertia > 0.0 {
+                    arm * arm / inertia
+                } else {
+                    0.0
+                }
+            };
+            let lambda = if offset == 0.0 {
+                (kn / m).max(ks * (1.0 / m + per_inertia(r)))
+            } else {
+                kn.max(ks) * (1.0 / m + per_inertia(offset + r))
+            };
+            single = single.max(2.0 * lambda);
+        }
+        let lambda = if touching[b] {
+            let s = nalgebra::Vector3::new(m, m, inertia).map(|x| {
+                if x > 0.0 {
+                    1.0 / x.sqrt()
+                } else {
+                    0.0
+                }
+            });
+            let scaled =
+                nalgebra::Matrix3::from_diagonal(&s) * d[b] * nalgebra::Matrix3::from_diagonal(&s);
+            scaled.symmetric_eigenvalues().max()
+        } else {
+            0.0
+        };
+        omega_squared = omega_squared.max(lambda.max(single));
+    }
+    if omega_squared > 0.0 {
+        2.0 / omega_squared.sqrt() * exact_dashpot_factor(materials)
+    } else {
+        Real::INFINITY
+    }
 }

@@ -131,6 +131,17 @@ named_choice! {
 }
 
 named_choice! {
+    /// `simulation.time_step_estimate`: which critical step the automatic time step scales.
+    TimeStepEstimate {
+        /// PFC's per-degree-of-freedom estimate sqrt(m / k) (thesis Eq. B.59-B.65).
+        Pfc = "pfc",
+        /// The coupled bound 2 / omega_max (each body's translations and rotation coupled):
+        /// stable up to it, about 1.2-1.4x PFC's estimate.
+        Coupled = "coupled",
+    }
+}
+
+named_choice! {
     /// A size distribution's `distribution`.
     DistributionName {
         /// Uniform between min and max.
@@ -323,6 +334,7 @@ mod tests {
         check::<BackendName>();
         check::<PrecisionName>();
         check::<MassModelName>();
+        check::<TimeStepEstimate>();
         check::<DistributionName>();
         check::<FillMethod>();
         check::<Dof>();

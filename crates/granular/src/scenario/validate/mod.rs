@@ -100,6 +100,15 @@ pub(super) fn simulation(s: &Scenario) -> Result<(), Invalid> {
         }
         (Some(dt), None) => {
             positive(p.k("time_step"), dt, "a time step [s]")?;
+            if let Some(e) = sim.time_step_estimate {
+                return bad(
+                    p.k("time_step_estimate"),
+                    format!(
+                        "\"{}\" is for the automatic time step: give either time_step or time_step_estimate, not both",
+                        e.name()
+                    ),
+                );
+            }
             // Below this, time would stop advancing (t + dt == t) within the first seconds,
             // and a stage's step count overflows (hostile pass D10: 5e-324 was accepted).
             if dt < MIN_TIME_STEP {
