@@ -12,6 +12,7 @@ mod cli_resume;
 mod determinism;
 mod gpu_agreement;
 mod recorded_runs;
+mod stored_bed;
 mod verification_clump;
 mod verification_energy;
 mod verification_hertz;

@@ -6,7 +6,7 @@
 use crate::build;
 use crate::output;
 use crate::run_lock::{RunLock, LOCK_FILE};
-use crate::scenario::{self, ArmName, Named, StageType};
+use crate::scenario::{self, ArmName, Named, StageType, TimeStepEstimate};
 use crate::stepper::Stepper;
 use crate::CliError;
 pub use granular::run::{
@@ -190,7 +190,14 @@ pub fn check(args: &CheckArgs) -> Result<(), CliError> {
     }
     let kind = match (s.simulation.time_step, s.simulation.safety_factor) {
         (Some(_), _) => "fixed".to_string(),
-        (None, f) => format!("automatic, safety factor {}", f.unwrap_or(0.8)),
+        (None, f) => format!(
+            "automatic, {} x {}",
+            f.unwrap_or(0.8),
+            match s.simulation.time_step_estimate {
+                Some(TimeStepEstimate::Coupled) => "the coupled bound",
+                _ => "PFC's estimate",
+            }
+        ),
     };
     println!("  time step:  {dt:.3e} s ({kind})");
     let mut lo = 0u64;
@@ -257,6 +264,10 @@ pub fn check(args: &CheckArgs) -> Result<(), CliError> {
             format!("; sets {}", changes.join("; "))
         };
         println!("  stage:      {}: {what}{motions}{changes}", st.name);
+    }
+    let (backend, precision) = (s.simulation.backend.name(), s.simulation.precision.name());
+    if let Some(bed) = granular::run::describe_bed(&s, &file, backend, precision)? {
+        println!("  bed:        {bed}");
     }
     println!("  steps:      {lo} to {hi} (settle stages end at equilibrium)");
     if !args.no_timing && n > 0 {
@@ -644,6 +655,16 @@ pub fn run_with(args: &RunArgs, hooks: &RunHooks) -> Result<PathBuf, CliError> {
     let threads = args.threads.unwrap_or(s.simulation.threads);
     // Frame 0 (the generated sample) is taken here, when the scenario asks for frames.
     let run = Run::new(s, text, &file, &backend, threads, &precision)?;
+    if let Some(bed) = run.progress().bed.as_ref().filter(|b| b.loaded) {
+        if !args.quiet {
+            eprintln!(
+                "starting from the stored bed {} at step {} (stage \"{}\")",
+                bed.path,
+                run.state().step,
+                run.scenario().stages[bed.after + 1].name
+            );
+        }
+    }
     std::fs::create_dir_all(&dir).map_err(|e| CliError::Run(format!("{}: {e}", dir.display())))?;
     // Held until the run returns: a second run into this directory is refused meanwhile.
     let _lock = RunLock::acquire(&dir, args.quiet)?;

@@ -71,6 +71,9 @@ pub struct Scenario {
     pub side_friction: Option<SideFrictionSpec>,
     /// The constant-depth mode: material rising above the immersed depth is removed.
     pub constant_depth: Option<ConstantDepthSpec>,
+    /// A stored bed: the state at the end of a stage, made once and started from by every
+    /// scenario that shares what shaped it.
+    pub bed: Option<BedSpec>,
     /// Measurement regions.
     #[serde(default)]
     pub measurements: Vec<MeasurementSpec>,
@@ -796,6 +799,19 @@ pub struct MotionSpec {
     /// A servo wall's new speed limit [m/s] from the stage start (a quick approach, then a
     /// quasi-static load).
     pub max_speed: Option<f64>,
+}
+
+/// `[bed]`: the run's state at the end of stage `after` is stored in `file` the first time, and
+/// every later run of a scenario that shares what shaped it (the simulation, materials, pairs,
+/// clumps, walls, particles, side friction and constant-depth sections, the stages up to
+/// `after`, and the blades in the box by then) starts from it at the next stage.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BedSpec {
+    /// The bed file, relative to the scenario file's folder.
+    pub file: String,
+    /// The stage whose end state the bed is (not the last).
+    pub after: String,
 }
 
 /// `[output]`.

@@ -12,7 +12,7 @@ use std::path::Path;
 /// The checkpoint's name in a run directory.
 pub const CHECKPOINT_FILE: &str = "checkpoint.bin";
 
-const RUN_MAGIC: &[u8; 8] = b"GRNRUN04";
+const RUN_MAGIC: &[u8; 8] = b"GRNRUN05";
 
 /// Writes DIR/checkpoint.bin atomically: the progress and the state, with a CRC-32 of both.
 pub fn write_checkpoint(dir: &Path, state: &State, p: &Progress) -> Result<(), Error> {
@@ -48,6 +48,12 @@ pub fn read_checkpoint(dir: &Path) -> Result<(Progress, State), Error> {
     if bytes.starts_with(b"GRNRUN03") {
         return Err(Error::Input(format!(
             "{}: a checkpoint of an older granular (format GRNRUN03, before blades could be placed into a settled bed): rerun the scenario with --force",
+            path.display()
+        )));
+    }
+    if bytes.starts_with(b"GRNRUN04") {
+        return Err(Error::Input(format!(
+            "{}: a checkpoint of an older granular (format GRNRUN04, before stored beds): rerun the scenario with --force",
             path.display()
         )));
     }

@@ -8,11 +8,13 @@
 //! Every decision depends only on the state and the [`Progress`], never on wall-clock time or
 //! on where the run was paused or interrupted: a resumed or paused run continues bitwise.
 
+mod bed;
 mod checkpoint;
 mod loads;
 mod progress;
 mod stages;
 
+pub use bed::{bed_key, describe_bed, BedPlan, BED_MAGIC};
 pub use checkpoint::{read_checkpoint, write_checkpoint, CHECKPOINT_FILE};
 pub use loads::{apply_side_friction, remove_excess};
 pub use progress::{text_hash, Progress, RemovalLog, StageLog};
@@ -182,6 +184,14 @@ impl Run {
         check_backend(backend)?;
         let state = initial_state(&scenario, &text, file)?;
         let stepper = Stepper::new(backend, threads, precision)?;
+        let bed = match &scenario.bed {
+            Some(spec) => Some(bed::plan(&scenario, spec, file, backend, precision)?),
+            None => None,
+        };
+        if let Some(plan) = bed.as_ref().filter(|p| Path::new(&p.path).exists()) {
+            let (progress, state) = bed::start_from_bed(&scenario, &text, &state, plan)?;
+            return Ok(Run::pending(scenario, text, stepper, state, progress));
+        }
         let o = &scenario.output;
         let mut progress = Progress {
             scenario_hash: text_hash(&text),
@@ -202,6 +212,7 @@ impl Run {
             wall_clock_s: 0.0,
             analysis: Vec::new(),
             removed: RemovalLog::default(),
+            bed,
         };
         if o.frame_every > 0 {
             progress.frames.push(frame_of(&state, 0, 0));
@@ -373,6 +384,11 @@ impl Run {
             "rows": p.rows.len(),
             "frames": p.frames.len(),
             "stages": p.stages,
+            "bed": p.bed.as_ref().map(|b| serde_json::json!({
+                "file": b.path,
+                "after_stage": s.stages[b.after].name,
+                "started_from_it": b.loaded,
+            })),
             "energy": energy_json(&state.energy),
             "constant_depth": s.constant_depth.as_ref().map(|cd| serde_json::json!({
                 "level_m": cd.rule(s).level,
@@ -482,6 +498,14 @@ fn drive(
                 obs.stage_finished(view!());
                 p.stage += 1;
                 p.stage_started = false;
+                // The bed is stored at its stage's end, as a run from it starts.
+                if let Some(plan) = p.bed.as_ref().filter(|b| !b.done && b.after + 1 == p.stage) {
+                    let plan = plan.clone();
+                    // The bed carries the wall-clock time it took, so that a run from it counts it.
+                    p.wall_clock_s = clock0 + started.elapsed().as_secs_f64();
+                    bed::write_bed(s, &plan, cpu.state().expect("uploaded"), p)?;
+                    p.bed.as_mut().unwrap().done = true;
+                }
                 if obs.pause_at_stage_end() && p.stage < s.stages.len() {
                     p.wall_clock_s = clock0 + started.elapsed().as_secs_f64();
                     return Ok(Advance::StageEnded);

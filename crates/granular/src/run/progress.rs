@@ -64,6 +64,8 @@ pub struct Progress {
     pub analysis: Vec<crate::samples::AnalysisSnapshot>,
     /// What the constant-depth mode removed so far.
     pub removed: RemovalLog,
+    /// The stored bed (`[bed]`) the run started from or stores.
+    pub bed: Option<super::bed::BedPlan>,
 }
 
 impl Progress {

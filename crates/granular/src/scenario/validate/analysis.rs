@@ -21,6 +21,9 @@ pub(super) fn optional_sections(s: &Scenario) -> Result<(), Invalid> {
     if let Some(c) = &s.constant_depth {
         constant_depth(s, c)?;
     }
+    if let Some(b) = &s.bed {
+        bed(s, b)?;
+    }
     if let Some(c) = &s.compare {
         let p = root("compare");
         match &c.blade {
@@ -279,4 +282,27 @@ pub(super) fn side_friction(f: &SideFrictionSpec) -> Result<(), Invalid> {
         );
     }
     Ok(())
+}
+
+/// `[bed]`: a file name, and a stage that is not the last (a run from the bed goes on after it).
+fn bed(s: &Scenario, b: &crate::scenario::BedSpec) -> Result<(), Invalid> {
+    let p = root("bed");
+    if b.file.trim().is_empty() {
+        return bad(p.k("file"), "\"\" is invalid: expected a file name");
+    }
+    let names: Vec<&str> = s.stages.iter().map(|st| st.name.as_str()).collect();
+    match names.iter().position(|n| *n == b.after) {
+        None => bad(
+            p.k("after"),
+            format!("\"{}\" is not a stage: expected one of {names:?}", b.after),
+        ),
+        Some(i) if i + 1 == names.len() => bad(
+            p.k("after"),
+            format!(
+                "\"{}\" is the last stage: expected a stage before it (a run from the bed goes on at the next stage)",
+                b.after
+            ),
+        ),
+        Some(_) => Ok(()),
+    }
 }
