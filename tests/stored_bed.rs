@@ -199,3 +199,38 @@ fn a_bed_is_shared_by_another_blade_and_refused_by_another_scenario() {
         .to_string();
     assert!(err.contains("damaged") && err.contains("box.bed"), "{err}");
 }
+
+/// The shipped blade cases of a material share one bed: every rake, depth and the
+/// constant-depth mode have the same key (they differ only after the fill), the other grain not.
+#[test]
+fn the_thesis_blade_cases_of_a_material_share_one_bed() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/thesis");
+    let key = |name: &str| {
+        let (s, _) = load_scenario(&root.join(name)).unwrap();
+        let spec = s.bed.as_ref().expect("a [bed]");
+        let after = s.stages.iter().position(|x| x.name == spec.after).unwrap();
+        (
+            spec.file.clone(),
+            granular::run::bed_key(&s, after, "cpu", "f64"),
+        )
+    };
+    let corn = key("blade_corn_a90_h200.toml");
+    for other in [
+        "blade_corn_a60_h100.toml",
+        "blade_corn_a70_h350.toml",
+        "blade_corn_a90_h300_constant_depth.toml",
+    ] {
+        assert_eq!(key(other), corn, "{other} shares the corn bed");
+    }
+    let wheat = key("blade_wheat_a90_h200.toml");
+    assert_ne!(wheat.0, corn.0);
+    assert_ne!(wheat.1, corn.1);
+    assert_ne!(
+        key("blade_corn_a90_h200.toml").1,
+        {
+            let (s, _) = load_scenario(&root.join("blade_corn_a90_h200.toml")).unwrap();
+            granular::run::bed_key(&s, 0, "gpu", "f32")
+        },
+        "a GPU bed is another bed"
+    );
+}

@@ -214,6 +214,13 @@ every = 5000
 '''
     frame_every = 500000 if constant_depth else 50000
     t += f'''
+# The filled and settled bed: stored by the first blade case of {material} that is run, and the
+# start of every other (they differ only after the fill: the blade waits above it until the
+# level stage). Delete the file to fill again.
+[bed]
+file = "beds/blade_{material}.bed"
+after = "fill"
+
 [compare]
 phi_deg = {m["phi"]}                  # Table 4.1, experiment
 delta_deg = {m["steel"]}

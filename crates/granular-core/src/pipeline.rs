@@ -167,7 +167,7 @@ impl CpuPipeline {
         second_displacement: Real,
     ) -> Result<Real> {
         let params = state.params;
-        if state.step % params.time_step_interval == 0 && state.step > 0 {
+        if state.step.is_multiple_of(params.time_step_interval) && state.step > 0 {
             if let Some((safety, critical)) = automatic_step(state) {
                 state.dt = safety * critical;
             }

@@ -4,8 +4,8 @@
 //!
 //! What shaped a bed is its key ([`bed_key`]): the scenario without what only observes or comes
 //! later (title, output, compare, analysis, measurements, the stages after the bed's, the
-//! blades that enter the bed after it, the thread count), with the backend and precision it ran
-//! on. A run from a bed takes the bed's grains, contacts, energy ledger, time and stage logs, and
+//! blades that enter the bed after it, a constant-depth mode or side friction that starts after
+//! it, the thread count), with the backend and precision it ran on. A run from a bed takes the bed's grains, contacts, energy ledger, time and stage logs, and
 //! its own scenario's walls: the walls that were in the box by then from the bed (they may have
 //! moved), the blades still waiting from its own scenario; a bed whose grains touch a wall that
 //! is not in both is refused.
@@ -86,6 +86,23 @@ pub fn bed_key(s: &Scenario, after: usize, backend: &str, precision: &str) -> u6
     let later = later_blades(s, after);
     k.blades.retain(|b| !later.contains(&b.name.as_str()));
     k.simulation.threads = 0;
+    // The constant-depth mode and the side friction shape the bed only from their first stage.
+    if s.constant_depth
+        .as_ref()
+        .is_none_or(|c| c.first_stage(s).is_none_or(|i| i > after))
+    {
+        k.constant_depth = None;
+    }
+    let from = |st: &Option<String>| {
+        st.as_ref()
+            .and_then(|n| s.stages.iter().position(|x| &x.name == n))
+    };
+    if s.side_friction
+        .as_ref()
+        .is_some_and(|f| from(&f.from_stage).is_some_and(|i| i > after))
+    {
+        k.side_friction = None;
+    }
     let json = serde_json::to_string(&k).unwrap_or_default();
     text_hash(&format!("{backend} {precision} {json}"))
 }
@@ -224,12 +241,14 @@ pub fn start_from_bed(
     let o = &s.output;
     p.next_record = (state.step / o.record_every + 1) * o.record_every;
     p.frames.clear();
-    p.next_frame = u64::MAX;
-    if o.frame_every > 0 {
-        p.frames
-            .push(crate::frame::frame_of(&state, 0, plan.after + 1));
-        p.next_frame = (state.step / o.frame_every + 1) * o.frame_every;
-    }
+    p.next_frame = match state.step.checked_div(o.frame_every) {
+        Some(q) => {
+            p.frames
+                .push(crate::frame::frame_of(&state, 0, plan.after + 1));
+            (q + 1) * o.frame_every
+        }
+        None => u64::MAX,
+    };
     p.analysis.clear();
     p.bed = Some(BedPlan {
         done: true,
