@@ -83,6 +83,10 @@ description = "{description}"
 
 [simulation]
 safety_factor = 0.8
+# 0.8 of the coupled bound 2 / omega_max (stable up to it), not of PFC's estimate: a 1.38x longer
+# step in a settled corn bed, the draft within its scatter and the ledger's residual as dt^2
+# (docs/performance.md, 2026-12-21).
+time_step_estimate = "coupled"
 {grav}
 thickness = 0.2
 local_damping = 0.7
