@@ -15,6 +15,7 @@
 //! everything after the tag. A file of another format version, a damaged one, or one of
 //! another key is refused with a message that names it and says how to make it again.
 
+use super::checkpoint::{framed, unframed};
 use super::{text_hash, Progress};
 use crate::scenario::{BedSpec, Input, OutputSpec, Scenario};
 use crate::series::columns;
@@ -160,13 +161,7 @@ pub fn write_bed(
         progress: progress.clone(),
     };
     let header = bincode::serialize(&header).map_err(|e| fail(e.to_string()))?;
-    let st = checkpoint::to_bytes(state).map_err(|e| fail(e.to_string()))?;
-    let mut bytes = BED_MAGIC.to_vec();
-    bytes.extend((header.len() as u64).to_le_bytes());
-    bytes.extend(header);
-    bytes.extend(st);
-    let sum = checkpoint::checksum(&bytes[BED_MAGIC.len()..]);
-    bytes.extend(sum);
+    let bytes = framed(BED_MAGIC, &header, state).map_err(|e| fail(e.to_string()))?;
     checkpoint::write_atomic(&path, &bytes).map_err(|e| fail(e.to_string()))
 }
 
@@ -193,15 +188,8 @@ fn read_bed(path: &str) -> Result<(BedHeader, State), Error> {
             "bed.file {path}: the bed is damaged (its checksum does not match): {remake}"
         ))
     };
-    let body = checkpoint::verified(&bytes[8..]).ok_or_else(damaged)?;
-    let n = body
-        .get(..8)
-        .map(|b| u64::from_le_bytes(b.try_into().unwrap()))
-        .and_then(|n| usize::try_from(n).ok())
-        .filter(|&n| n <= body.len() - 8)
-        .ok_or_else(damaged)?;
-    let header: BedHeader = bincode::deserialize(&body[8..8 + n]).map_err(|_| damaged())?;
-    let state = checkpoint::from_bytes(&body[8 + n..]).map_err(|_| damaged())?;
+    let (header, state) = unframed(&bytes[8..]).ok_or_else(damaged)?;
+    let header: BedHeader = bincode::deserialize(header).map_err(|_| damaged())?;
     Ok((header, state))
 }
 
