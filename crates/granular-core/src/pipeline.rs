@@ -88,18 +88,8 @@ impl CpuPipeline {
             }
         };
         if state.dt == 0.0 {
-            state.dt = match (state.params.time_step, automatic_step(state)) {
-                (_, Some((safety, critical))) => {
-                    if !critical.is_finite() {
-                        return Err(GranularError::invalid(
-                            "time_step",
-                            "auto",
-                            "particles to estimate it from (or a fixed time step)",
-                        ));
-                    }
-                    safety * critical
-                }
-                (TimeStep::Fixed(dt), None) => {
+            state.dt = match state.params.time_step {
+                TimeStep::Fixed(dt) => {
                     let critical = critical_time_step(
                         &state.particles,
                         &state.materials,
@@ -117,7 +107,17 @@ impl CpuPipeline {
                     }
                     dt
                 }
-                (_, None) => unreachable!("an automatic step always has an estimate"),
+                TimeStep::Auto { .. } | TimeStep::Coupled { .. } => {
+                    let (safety, critical) = automatic_step(state).unwrap_or((1.0, Real::INFINITY));
+                    if !critical.is_finite() {
+                        return Err(GranularError::invalid(
+                            "time_step",
+                            "auto",
+                            "particles to estimate it from (or a fixed time step)",
+                        ));
+                    }
+                    safety * critical
+                }
             };
         }
         Ok(displacements)
