@@ -5,10 +5,11 @@
 //! What shaped a bed is its key ([`bed_key`]): the scenario without what only observes or comes
 //! later (title, output, compare, analysis, measurements, the stages after the bed's, the
 //! blades that enter the bed after it, a constant-depth mode or side friction that starts after
-//! it, the thread count), with the backend and precision it ran on. A run from a bed takes the bed's grains, contacts, energy ledger, time and stage logs, and
-//! its own scenario's walls: the walls that were in the box by then from the bed (they may have
-//! moved), the blades still waiting from its own scenario; a bed whose grains touch a wall that
-//! is not in both is refused.
+//! it, the thread count), with the backend and precision it ran on. A run from a bed takes the
+//! bed's grains, contacts, energy ledger, time and stage logs, and its own scenario's walls: the
+//! walls that were in the box by then from the bed (they may have moved), the blades still
+//! waiting from its own scenario; a bed with a grain next to a wall that is not in both is
+//! refused.
 //!
 //! The file: the format tag, the header (bincode, with its length: the key, the stage, the wall
 //! bodies in the bed, the progress), the engine's checkpoint of the state, and a CRC-32 of
