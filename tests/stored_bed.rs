@@ -211,7 +211,7 @@ fn the_thesis_blade_cases_of_a_material_share_one_bed() {
         let after = s.stages.iter().position(|x| x.name == spec.after).unwrap();
         (
             spec.file.clone(),
-            granular::run::bed_key(&s, after, "cpu", "f64"),
+            granular::run::bed_key(&s, after, "cpu", "f64").unwrap(),
         )
     };
     let corn = key("blade_corn_a90_h200.toml");
@@ -229,7 +229,7 @@ fn the_thesis_blade_cases_of_a_material_share_one_bed() {
         key("blade_corn_a90_h200.toml").1,
         {
             let (s, _) = load_scenario(&root.join("blade_corn_a90_h200.toml")).unwrap();
-            granular::run::bed_key(&s, 0, "gpu", "f32")
+            granular::run::bed_key(&s, 0, "gpu", "f32").unwrap()
         },
         "a GPU bed is another bed"
     );

@@ -11,6 +11,14 @@ fn bed() -> State {
     run_cpu(&state, 1, 20_000)
 }
 
+/// `state` set to step at `time_step`, its step to be estimated afresh at the next upload.
+fn stepping_at(state: &State, time_step: TimeStep) -> State {
+    let mut s = state.clone();
+    s.params.time_step = time_step;
+    s.dt = 0.0;
+    s
+}
+
 fn potential_scale(s: &State) -> f64 {
     let b = &s.particles.bodies;
     (0..b.len()).map(|k| b.mass[k] * 9.81 * 0.1).sum()
@@ -19,10 +27,8 @@ fn potential_scale(s: &State) -> f64 {
 /// Whether `state` stepped `steps` times at the fixed step `dt` blows up: an instability error,
 /// or more kinetic energy than the whole bed could ever release by falling 0.1 m.
 fn blows_up_at(state: &State, dt: f64, steps: u64) -> bool {
-    let mut fast = state.clone();
-    fast.params.time_step = TimeStep::Fixed(dt);
+    let mut fast = stepping_at(state, TimeStep::Fixed(dt));
     fast.params.allow_unstable_time_step = true;
-    fast.dt = 0.0;
     let mut cpu = CpuBackend::new(1).unwrap();
     cpu.upload(&fast).unwrap();
     match cpu.step(steps) {
@@ -38,10 +44,11 @@ fn blows_up_at(state: &State, dt: f64, steps: u64) -> bool {
 #[test]
 fn automatic_time_step_is_stable_and_four_times_it_is_not() {
     let settled = bed();
-    let mut critical_state = settled.clone();
-    critical_state.params.time_step = TimeStep::Auto { safety: 1.0 };
-    critical_state.dt = 0.0;
-    let s = run_cpu(&critical_state, 1, 20_000);
+    let s = run_cpu(
+        &stepping_at(&settled, TimeStep::Auto { safety: 1.0 }),
+        1,
+        20_000,
+    );
     assert!(
         s.energy.kinetic() < 1e-2 * potential_scale(&s),
         "stable at the estimate: kinetic {} vs {}",
@@ -75,11 +82,9 @@ fn fixed_time_step_above_the_estimate_is_refused() {
 #[test]
 fn stiff_dashpots_shorten_the_automatic_time_step() {
     let settled = bed();
-    let mut undamped = settled.clone();
+    let mut undamped = stepping_at(&settled, TimeStep::Auto { safety: 1.0 });
     undamped.materials.materials[0].normal_damping = 0.0;
     undamped.materials.resolve().unwrap();
-    undamped.params.time_step = TimeStep::Auto { safety: 1.0 };
-    undamped.dt = 0.0;
     let undamped_dt = run_cpu(&undamped, 1, 1).dt;
     for beta in [5.0, 50.0] {
         let mut damped = undamped.clone();
@@ -165,8 +170,7 @@ fn the_coupled_bound_is_the_exact_limit_of_a_pressed_chain() {
     );
     let kinetic0 = m * v * v;
     let kinetic_after = |factor: f64| {
-        let mut s = state.clone();
-        s.params.time_step = TimeStep::Fixed(factor * exact);
+        let mut s = stepping_at(&state, TimeStep::Fixed(factor * exact));
         s.params.allow_unstable_time_step = true;
         let mut cpu = CpuBackend::new(1).unwrap();
         cpu.upload(&s).unwrap();
@@ -194,7 +198,7 @@ fn the_coupled_bound_is_the_exact_limit_of_a_pressed_chain() {
 }
 
 /// A dense bed of two-disk clumps (the corn's kind of grain): the coupled bound is above PFC's
-/// estimate (by 1.1-1.5x; 1.26 measured), the bed stays at rest stepped at it (safety 1), and
+/// estimate (by 1.1-1.5x; about 1.26), the bed stays at rest stepped at it (safety 1), and
 /// three times it blows up.
 #[test]
 fn the_coupled_bound_is_stable_on_a_dense_clumped_bed() {
@@ -213,7 +217,7 @@ fn the_coupled_bound_is_stable_on_a_dense_clumped_bed() {
     for row in 0..14 {
         for col in 0..9 {
             let pos = Vec2::new(0.008 + 0.0105 * col as f64, 0.006 + 0.0085 * row as f64);
-            let angle = 6.283 * uniform();
+            let angle = std::f64::consts::TAU * uniform();
             state
                 .particles
                 .add_clump(
@@ -230,12 +234,7 @@ fn the_coupled_bound_is_stable_on_a_dense_clumped_bed() {
     }
     state.contacts.stale = true;
     let settled = run_cpu(&state, 1, 30_000);
-    let estimate = |ts: TimeStep| {
-        let mut s = settled.clone();
-        s.params.time_step = ts;
-        s.dt = 0.0;
-        run_cpu(&s, 1, 1).dt
-    };
+    let estimate = |ts: TimeStep| run_cpu(&stepping_at(&settled, ts), 1, 1).dt;
     let pfc = estimate(TimeStep::Auto { safety: 1.0 });
     let coupled = estimate(TimeStep::Coupled { safety: 1.0 });
     let gain = coupled / pfc;
@@ -243,9 +242,7 @@ fn the_coupled_bound_is_stable_on_a_dense_clumped_bed() {
         (1.1..1.5).contains(&gain),
         "the coupled bound / PFC's estimate = {gain} ({coupled} / {pfc})"
     );
-    let mut at_bound = settled.clone();
-    at_bound.params.time_step = TimeStep::Coupled { safety: 1.0 };
-    at_bound.dt = 0.0;
+    let at_bound = stepping_at(&settled, TimeStep::Coupled { safety: 1.0 });
     let s = run_cpu(&at_bound, 1, 20_000);
     assert!(
         s.energy.kinetic() < 1e-2 * potential_scale(&s),

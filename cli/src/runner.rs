@@ -655,7 +655,12 @@ pub fn run_with(args: &RunArgs, hooks: &RunHooks) -> Result<PathBuf, CliError> {
     let threads = args.threads.unwrap_or(s.simulation.threads);
     // Frame 0 (the generated sample) is taken here, when the scenario asks for frames.
     let run = Run::new(s, text, &file, &backend, threads, &precision)?;
-    if let Some(bed) = run.progress().bed.as_ref().filter(|b| b.loaded) {
+    if let Some(bed) = run
+        .progress()
+        .bed
+        .as_ref()
+        .filter(|b| b.status == granular::run::BedStatus::Loaded)
+    {
         if !args.quiet {
             eprintln!(
                 "starting from the stored bed {} at step {} (stage \"{}\")",

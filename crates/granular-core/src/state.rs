@@ -29,16 +29,6 @@ pub enum TimeStep {
     },
 }
 
-impl TimeStep {
-    /// The safety factor of an automatic step, `None` for a fixed one.
-    pub fn safety(&self) -> Option<Real> {
-        match *self {
-            TimeStep::Fixed(_) => None,
-            TimeStep::Auto { safety } | TimeStep::Coupled { safety } => Some(safety),
-        }
-    }
-}
-
 /// Damping applied to the bodies' equations of motion.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
 pub struct BodyDamping {

@@ -40,10 +40,19 @@ pub struct BedPlan {
     pub key: u64,
     /// The stage whose end state it is.
     pub after: usize,
-    /// Whether the run has it: read from the file, or written at the stage's end.
-    pub done: bool,
-    /// Whether the run started from it (else it stores it, or stored it).
-    pub loaded: bool,
+    /// Where the run stands with it.
+    pub status: BedStatus,
+}
+
+/// Whether a run still has to store its bed, stored it, or started from it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum BedStatus {
+    /// Stored at the end of the plan's stage (the file did not exist when the run started).
+    ToStore,
+    /// Stored by this run.
+    Stored,
+    /// The run started from it.
+    Loaded,
 }
 
 /// What a bed file holds besides the state.
@@ -74,7 +83,7 @@ fn later_blades(s: &Scenario, after: usize) -> Vec<&str> {
 /// The key of what shapes the state at the end of stage `after` of `s` run on `backend` at
 /// `precision`: the hash (FNV-1a, stable across builds) of the scenario's JSON without what only
 /// observes or comes later.
-pub fn bed_key(s: &Scenario, after: usize, backend: &str, precision: &str) -> u64 {
+pub fn bed_key(s: &Scenario, after: usize, backend: &str, precision: &str) -> Result<u64, Error> {
     let mut k = s.clone();
     k.input = Input {
         version: s.input.version,
@@ -105,8 +114,9 @@ pub fn bed_key(s: &Scenario, after: usize, backend: &str, precision: &str) -> u6
     {
         k.side_friction = None;
     }
-    let json = serde_json::to_string(&k).unwrap_or_default();
-    text_hash(&format!("{backend} {precision} {json}"))
+    let json = serde_json::to_string(&k)
+        .map_err(|e| Error::Input(format!("bed: the scenario cannot be keyed: {e}")))?;
+    Ok(text_hash(&format!("{backend} {precision} {json}")))
 }
 
 /// The plan of a run of `s` (read from `file`) with a `[bed]`.
@@ -131,10 +141,9 @@ pub fn plan(
         .ok_or_else(|| Error::Input(format!("bed.after = \"{}\" is not a stage", spec.after)))?;
     Ok(BedPlan {
         path: path.display().to_string(),
-        key: bed_key(s, after, backend, precision),
+        key: bed_key(s, after, backend, precision)?,
         after,
-        done: false,
-        loaded: false,
+        status: BedStatus::ToStore,
     })
 }
 
@@ -194,6 +203,21 @@ fn read_bed(path: &str) -> Result<(BedHeader, State), Error> {
     Ok((header, state))
 }
 
+/// The plan's bed file, refused unless it was made for the plan's key and stage.
+fn read_matching_bed(s: &Scenario, plan: &BedPlan) -> Result<(BedHeader, State), Error> {
+    let (header, state) = read_bed(&plan.path)?;
+    if header.key != plan.key || header.after != plan.after {
+        return Err(Error::Input(format!(
+            "bed.file {}: the bed was made by a scenario that differs from this one in what \
+             shapes it up to stage \"{}\" (simulation, materials, pairs, clumps, walls, particles, \
+             side friction, constant depth, those stages, or the blades in the box by then; key \
+             {:016x}, this scenario's {:016x}): delete it, or give this scenario its own bed.file",
+            plan.path, s.stages[plan.after].name, header.key, plan.key
+        )));
+    }
+    Ok((header, state))
+}
+
 /// The progress and state a run of `s` (text `text`, its own initial state `fresh`) starts
 /// from when its plan's bed file exists: the bed's, with this scenario's waiting blades.
 pub fn start_from_bed(
@@ -202,17 +226,8 @@ pub fn start_from_bed(
     fresh: &State,
     plan: &BedPlan,
 ) -> Result<(Progress, State), Error> {
-    let (header, mut state) = read_bed(&plan.path)?;
+    let (header, mut state) = read_matching_bed(s, plan)?;
     let path = &plan.path;
-    if header.key != plan.key || header.after != plan.after {
-        return Err(Error::Input(format!(
-            "bed.file {path}: the bed was made by a scenario that differs from this one in what \
-             shapes it up to stage \"{}\" (simulation, materials, pairs, clumps, walls, particles, \
-             side friction, constant depth, those stages, or the blades in the box by then; key \
-             {:016x}, this scenario's {:016x}): delete it, or give this scenario its own bed.file",
-            s.stages[plan.after].name, header.key, plan.key
-        )));
-    }
     graft_walls(&mut state, fresh, &header.walls)
         .map_err(|e| Error::Input(format!("bed.file {path}: {e}")))?;
     let mut p = header.progress;
@@ -240,8 +255,7 @@ pub fn start_from_bed(
     };
     p.analysis.clear();
     p.bed = Some(BedPlan {
-        done: true,
-        loaded: true,
+        status: BedStatus::Loaded,
         ..plan.clone()
     });
     p.check_against(s)
@@ -333,13 +347,7 @@ pub fn describe_bed(
             plan.path
         )));
     }
-    let (header, state) = read_bed(&plan.path)?;
-    if header.key != plan.key || header.after != plan.after {
-        return Err(Error::Input(format!(
-            "bed.file {}: the bed was made by a scenario that differs from this one in what shapes it up to stage \"{after}\": delete it, or give this scenario its own bed.file",
-            plan.path
-        )));
-    }
+    let (_, state) = read_matching_bed(s, &plan)?;
     Ok(Some(format!(
         "{} (stored: {} bodies at step {}, t = {:.4} s; runs start there, at stage \"{}\")",
         plan.path,

@@ -14,7 +14,7 @@ mod loads;
 mod progress;
 mod stages;
 
-pub use bed::{bed_key, describe_bed, BedPlan, BED_MAGIC};
+pub use bed::{bed_key, describe_bed, BedPlan, BedStatus, BED_MAGIC};
 pub use checkpoint::{read_checkpoint, write_checkpoint, CHECKPOINT_FILE};
 pub use loads::{apply_side_friction, remove_excess};
 pub use progress::{text_hash, Progress, RemovalLog, StageLog};
@@ -387,7 +387,7 @@ impl Run {
             "bed": p.bed.as_ref().map(|b| serde_json::json!({
                 "file": b.path,
                 "after_stage": s.stages[b.after].name,
-                "started_from_it": b.loaded,
+                "started_from_it": b.status == BedStatus::Loaded,
             })),
             "energy": energy_json(&state.energy),
             "constant_depth": s.constant_depth.as_ref().map(|cd| serde_json::json!({
@@ -498,13 +498,16 @@ fn drive(
                 obs.stage_finished(view!());
                 p.stage += 1;
                 p.stage_started = false;
-                // The bed is stored at its stage's end, as a run from it starts.
-                if let Some(plan) = p.bed.as_ref().filter(|b| !b.done && b.after + 1 == p.stage) {
-                    let plan = plan.clone();
-                    // The bed carries the wall-clock time it took, so that a run from it counts it.
-                    p.wall_clock_s = clock0 + started.elapsed().as_secs_f64();
-                    bed::write_bed(s, &plan, cpu.state().expect("uploaded"), p)?;
-                    p.bed.as_mut().unwrap().done = true;
+                // The bed is stored at its stage's end, as a run from it starts, with the
+                // wall-clock time it took (a run from it counts it).
+                p.wall_clock_s = clock0 + started.elapsed().as_secs_f64();
+                if let Some(plan) = p
+                    .bed
+                    .as_ref()
+                    .filter(|b| b.status == BedStatus::ToStore && b.after + 1 == p.stage)
+                {
+                    bed::write_bed(s, plan, cpu.state().expect("uploaded"), p)?;
+                    p.bed.as_mut().unwrap().status = BedStatus::Stored;
                 }
                 if obs.pause_at_stage_end() && p.stage < s.stages.len() {
                     p.wall_clock_s = clock0 + started.elapsed().as_secs_f64();
