@@ -13,6 +13,7 @@ mod determinism;
 mod gpu_agreement;
 mod recorded_runs;
 mod stored_bed;
+mod validate;
 mod verification_clump;
 mod verification_energy;
 mod verification_hertz;

@@ -14,6 +14,7 @@ pub mod plot;
 pub mod run_lock;
 pub mod runner;
 pub mod soil;
+pub mod validate;
 
 /// An error of a command: bad input (exit 2) or a failure while running (exit 1); the
 /// library's error.

@@ -3,7 +3,7 @@
 //! expected; failures of a run exit with code 1.
 
 use clap::{Parser, Subcommand};
-use granular_cli::{analyse, bench, calibrate, compare, inspect, runner, soil, CliError};
+use granular_cli::{analyse, bench, calibrate, compare, inspect, runner, soil, validate, CliError};
 use std::process::ExitCode;
 
 /// The granular command-line tool.
@@ -44,6 +44,10 @@ enum Command {
     /// oedometer, shear box (grain and steel) and angle of repose; a report directory with
     /// calibration.json, report.md, the tests' scenarios, series, samples and plots.
     Calibrate(calibrate::CalibrateArgs),
+    /// The thesis's numeric claims beside this project's stored results (calibration reports,
+    /// thesis runs) and the theories: DIR/validate.json and report.md. Without --quick the
+    /// short runs the results lack (the corn lab) are made first.
+    Validate(validate::ValidateArgs),
 }
 
 /// How `println!` panics when standard output fails (std's message): a closed pipe
@@ -70,6 +74,7 @@ fn dispatch(command: Command) -> Result<(), CliError> {
         Command::Compare(args) => compare::run(&args),
         Command::Analyse(args) => analyse::run(&args),
         Command::Calibrate(args) => calibrate::run(&args),
+        Command::Validate(args) => validate::run(&args),
     }
 }
 

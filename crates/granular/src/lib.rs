@@ -20,6 +20,7 @@
 #![warn(missing_docs)]
 
 pub mod build;
+pub mod compare;
 pub mod error;
 pub mod frame;
 pub mod lab;
@@ -30,6 +31,7 @@ pub mod scenario;
 pub mod series;
 pub mod soil;
 pub mod stepper;
+pub mod validate;
 
 pub use error::Error;
 pub use granular_core as core;

@@ -473,7 +473,7 @@ impl Backend for GpuBackend {
         // The rebuild's indirect arguments: NPLAN triples (set by `plan_rebuild` each step), then
         // the full workgroup counts.
         let groups = |n: u32| n.div_ceil(WG).max(1);
-        let mut plan = vec![0u32, 1, 1].repeat(kernels::NPLAN);
+        let mut plan = [0u32, 1, 1].repeat(kernels::NPLAN);
         let mut full = [0u32; kernels::NPLAN];
         full[kernels::PLAN_CELLS] = groups(sizes.cells);
         full[kernels::PLAN_PEBBLES] = groups(sizes.pebbles);
