@@ -1,6 +1,6 @@
 # The two commands of the README: `make demo` runs a real scenario end to end, `make test` runs
 # the whole test suite. Both install what they need first (scripts/setup.sh).
-.PHONY: setup demo test verify bench fmt python
+.PHONY: setup demo test verify validate bench fmt python
 
 setup:
 	@scripts/setup.sh
@@ -31,6 +31,12 @@ python: setup
 verify: setup
 	LP_NUM_THREADS=0 GRANULAR_VERIFY=full cargo nextest run --workspace --release --no-fail-fast --run-ignored all
 	cargo check -p granular-cli -p granular-python --no-default-features
+
+# The thesis's claims beside the stored results (results/: calibration reports, thesis runs) and
+# the theories: results/report/report.md and validate.json; the corn lab is run first if it is
+# not stored (~7 min on two cores). docs/validation.md.
+validate: setup
+	cargo run --release -p granular-cli -- validate --out results/report
 
 bench: setup
 	cargo run --release -p granular-cli -- bench --preset settle-10k --threads 1 --json

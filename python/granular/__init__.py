@@ -12,6 +12,7 @@ The same library as the ``granular`` command-line tool::
     r = granular.read_run("runs/blade_push")           # r.series["time"], r.frames[-1]["position"]
     granular.analyse("runs/blade_push")                # the rig's analyses, as `granular analyse`
     granular.soil.coulomb(phi_deg=30, delta_deg=15, depth=0.1)
+    granular.validate(results="results")               # the thesis's claims, as validate.json
     granular.sweep("base.toml", [{"simulation.seed": s} for s in range(4)], out="sweep")
 
 Units are SI; forces are those of the tool on the material (the thesis's convention). Bad
@@ -19,7 +20,8 @@ input raises :class:`InputError` (a ``ValueError``) with the CLI's ``FILE:LINE:C
 text; a failed run raises :class:`RunError`. Every array is a copy owned by numpy.
 """
 
-from ._granular import InputError, RunError, Scenario, Simulation, analyse, load, loads, __version__
+from ._granular import (InputError, RunError, Scenario, Simulation, analyse, load, loads,
+                        validate, __version__)
 from ._granular import run as _run
 from . import soil
 from .runs import RunResult, read_run
@@ -38,6 +40,7 @@ __all__ = [
     "run",
     "soil",
     "sweep",
+    "validate",
     "__version__",
 ]
 

@@ -671,6 +671,33 @@ fn analyse(py: Python<'_>, dir: PathBuf) -> PyResult<PyObject> {
     to_py(py, &v)
 }
 
+/// The thesis's claims beside the stored results under `results` (calibration reports,
+/// thesis runs) and the theories: the list of `validate.json` (`granular validate --quick`),
+/// each a dict with claim, source, thesis, measured (None when missing) and status. Runs nothing.
+#[pyfunction]
+#[pyo3(signature = (results = PathBuf::from("results"), scenarios = PathBuf::from("scenarios/thesis"), materials = PathBuf::from("materials")))]
+fn validate(
+    py: Python<'_>,
+    results: PathBuf,
+    scenarios: PathBuf,
+    materials: PathBuf,
+) -> PyResult<PyObject> {
+    if results.exists() && !results.is_dir() {
+        return Err(InputError::new_err(format!(
+            "results = {}: is a file: expected a directory of stored results",
+            results.display()
+        )));
+    }
+    let claims = py.allow_threads(|| {
+        granular::validate::claims(&granular::validate::Sources {
+            results: &results,
+            scenarios: &scenarios,
+            materials: &materials,
+        })
+    });
+    to_py(py, &granular::validate::report::to_json(&claims))
+}
+
 /// A blade-force model of `granular soil` (rankine, coulomb, perumpral, logspiral,
 /// characteristics, dynamic) for the parameters given as keywords (SoilParams' fields); the
 /// same dict as `granular soil MODEL --json`.
@@ -756,6 +783,7 @@ fn _granular(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(soil, m)?)?;
     m.add_function(wrap_pyfunction!(analyse, m)?)?;
+    m.add_function(wrap_pyfunction!(validate, m)?)?;
     m.add_function(wrap_pyfunction!(_provoke_panic, m)?)?;
     Ok(())
 }

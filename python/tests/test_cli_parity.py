@@ -157,3 +157,17 @@ def test_an_error_in_the_progress_callback_stops_the_run_and_is_raised(tmp_path)
     # Stopped after its checkpoint, as Ctrl-C stops it: resumable, not complete.
     assert (tmp_path / "x" / "checkpoint.bin").exists()
     assert not (tmp_path / "x" / "summary.json").exists()
+
+
+def test_validate_lists_the_thesis_claims_missing_without_results(tmp_path):
+    claims = granular.validate(results=tmp_path, scenarios=ROOT / "scenarios" / "thesis",
+                               materials=ROOT / "materials")
+    assert len(claims) >= 60
+    for c in claims:
+        assert {"claim", "source", "thesis", "measured", "status"} <= set(c)
+        if not c["group"].startswith("Soil mechanics"):
+            assert c["status"] == "missing" and c["measured"] is None, c
+    (rankine,) = [c for c in claims if "gives Rankine's force" in c["claim"]]
+    assert rankine["status"] == "pass" and abs(rankine["measured"] - 1.0) < 1e-6
+    with pytest.raises(granular.InputError, match="results = .*expected a directory"):
+        granular.validate(results=TINY_PUSH)

@@ -138,6 +138,27 @@ fn part_share(run: &Result<RunDir, String>, part: &str, component: &str, up_to: 
     ))
 }
 
+/// A claim of a case in percent: what, the thesis's value, the check, whose tolerance, the
+/// measurement.
+type Row = (String, Thesis, Check, &'static str, Measured);
+
+/// Judges the rows of a case.
+fn push_rows<const N: usize>(
+    out: &mut Vec<Claim>,
+    group: &str,
+    case: &str,
+    source: &'static str,
+    rows: [Row; N],
+) {
+    for (what, thesis, check, whose, m) in rows {
+        out.push(
+            Spec::new(group, format!("{case}: {what}"), source, thesis, check, "%")
+                .tolerance_of(whose)
+                .judge(m),
+        );
+    }
+}
+
 /// The immersed depths of the h^2 law's cases [mm].
 pub const LAW_DEPTHS_MM: [u32; 3] = [100, 200, 300];
 
@@ -247,20 +268,9 @@ fn blade_claims(src: &Sources, out: &mut Vec<Claim>) {
                 analysed(&run, "energy/shares/friction", 100.0),
             ),
         ];
-        for (what, thesis, check, whose, m) in claims {
-            out.push(
-                Spec::new(
-                    BLADE,
-                    format!("{case}: {what}, of the boundary work"),
-                    "Sec. 5.3",
-                    thesis,
-                    check,
-                    "%",
-                )
-                .tolerance_of(whose)
-                .judge(m),
-            );
-        }
+        let claims =
+            claims.map(|(what, t, c, w, m)| (format!("{what}, of the boundary work"), t, c, w, m));
+        push_rows(out, BLADE, &case, "Sec. 5.3", claims);
         out.push(
             Spec::new(
                 BLADE,
@@ -410,20 +420,13 @@ fn bucket_claims(src: &Sources, out: &mut Vec<Claim>) {
             part_share(&run, "bottom", "fy", PART_TRAVEL),
         ),
     ];
-    for (what, thesis, check, whose, m) in claims {
-        out.push(
-            Spec::new(
-                BUCKET,
-                format!("{b10}: {what}"),
-                "Sec. 6.2-6.3",
-                thesis,
-                check,
-                "%",
-            )
-            .tolerance_of(whose)
-            .judge(m),
-        );
-    }
+    push_rows(
+        out,
+        BUCKET,
+        b10,
+        "Sec. 6.2-6.3",
+        claims.map(|(what, t, c, w, m)| (what.to_string(), t, c, w, m)),
+    );
     let b20 = "bucket_corn_b20_w138p3";
     out.push(
         Spec::new(
