@@ -539,18 +539,42 @@ fn jump(k: f64, th1: f64, s1: f64, wd: f64) -> Option<(f64, f64)> {
     Some((nu + 0.5 * two_psi2, s2))
 }
 
+/// The first root of `f` in [a, b]: a scan of 400 equal steps, then (no sign change found)
+/// steps shrinking geometrically towards `b`, down to 1e-12 of the range: near the small-rake
+/// limit the stress discontinuity lies within a hundredth of a degree of the Rankine
+/// characteristic (the range's end), closer than the equal steps resolve (corn at alpha 62 deg:
+/// 0.01 deg from it, where the equal steps' last finite point is 0.08 deg away).
 fn scan_root<F: FnMut(f64) -> f64>(mut f: F, a: f64, b: f64) -> Option<f64> {
     let n = 400;
     let mut xp = a;
     let mut fp = f(a);
+    let mut last_finite = (a, fp);
+    let crossed = |fp: f64, fx: f64| {
+        fp.is_finite() && fx.is_finite() && fp * fx <= 0.0 && (fp - fx).abs() < 1.0
+    };
     for i in 1..=n {
         let x = a + (b - a) * i as f64 / n as f64;
         let fx = f(x);
-        if fp.is_finite() && fx.is_finite() && fp * fx <= 0.0 && (fp - fx).abs() < 1.0 {
+        if crossed(fp, fx) {
             return bisect(&mut f, xp, x, 1e-14);
+        }
+        if fx.is_finite() {
+            last_finite = (x, fx);
         }
         xp = x;
         fp = fx;
+    }
+    let (mut xp, mut fp) = last_finite;
+    let span = b - xp;
+    for i in 1..=120 {
+        let x = b - span * 10f64.powf(-(i as f64) / 10.0);
+        let fx = f(x);
+        if crossed(fp, fx) {
+            return bisect(&mut f, xp, x, 1e-14);
+        }
+        if fx.is_finite() {
+            (xp, fp) = (x, fx);
+        }
     }
     None
 }
@@ -581,20 +605,18 @@ fn polar_rhs(k: f64, w: f64, p: f64, th: f64) -> Option<(f64, f64)> {
     Some(((r1 * m22 - m12 * r2) / det, (m11 * r2 - m21 * r1) / det))
 }
 
-fn polar_integrate(
+/// The polar ODEs marched by 4th-order Runge-Kutta from the ray `w0` (state `p0`, `th0`) to the
+/// blade ray `alpha` in `steps` steps; the samples (omega, p, theta) with `keep`.
+fn polar_march(
     k: f64,
-    wd: f64,
+    (w0, p0, th0): (f64, f64, f64),
     alpha: f64,
     steps: usize,
     keep: bool,
 ) -> Option<(f64, f64, Vec<[f64; 3]>)> {
-    let mu = FRAC_PI_4 - 0.5 * k.asin();
-    let p1 = wd.sin() / (1.0 - k);
-    let (th2, s2) = jump(k, 0.0, p1, wd)?;
-    let _ = mu;
-    let (mut p, mut th) = (s2, th2);
-    let hstep = (alpha - wd) / steps as f64;
-    let mut w = wd;
+    let (mut p, mut th) = (p0, th0);
+    let hstep = (alpha - w0) / steps as f64;
+    let mut w = w0;
     let mut prof = Vec::new();
     if keep {
         prof.push([w, p, th]);
@@ -627,6 +649,44 @@ fn polar_integrate(
     Some((p, th, prof))
 }
 
+/// The Rankine zone up to a stress discontinuity on the ray `wd`, then the polar ODEs.
+fn polar_integrate(
+    k: f64,
+    wd: f64,
+    alpha: f64,
+    steps: usize,
+    keep: bool,
+) -> Option<(f64, f64, Vec<[f64; 3]>)> {
+    let p1 = wd.sin() / (1.0 - k);
+    let (th2, s2) = jump(k, 0.0, p1, wd)?;
+    polar_march(k, (wd, s2, th2), alpha, steps, keep)
+}
+
+/// The Rankine zone up to its characteristic ray mu = 45 - phi/2, then the polar ODEs leaving
+/// it continuously with the slope d(theta)/d(omega) = `t` (a weak discontinuity on the ray):
+/// the ODEs are singular there (the ray is a characteristic), so the slope is free and p' follows
+/// from the one independent row. `t` = 0 is the Rankine state itself; `t` -> -infinity the
+/// limit of a stress discontinuity on the ray. Between the rake at which the discontinuity reaches
+/// the ray and the small-rake limit (corn: 62.9 and 66 deg) this family meets the blade.
+fn polar_branch(
+    k: f64,
+    t: f64,
+    alpha: f64,
+    steps: usize,
+    keep: bool,
+) -> Option<(f64, f64, Vec<[f64; 3]>)> {
+    let mu = FRAC_PI_4 - 0.5 * k.asin();
+    let pr = mu.sin() / (1.0 - k);
+    let a = -mu;
+    let m11 = -mu.sin() + k * a.sin();
+    let m12 = 2.0 * k * pr * a.cos();
+    let r1 = -pr * (mu.cos() + k * a.cos());
+    let pd = (r1 - m12 * t) / m11;
+    // Leave the singular ray by a step short enough for the linear start (theta = e t small).
+    let e = 1e-7 * (alpha - mu) / (1.0 + t.abs()).sqrt();
+    polar_march(k, (mu + e, pr + e * pd, e * t), alpha, steps, keep)
+}
+
 /// Exact self-similar solution for weighty cohesionless soil (q = c = ca = 0) at a small rake
 /// angle (`alpha < 90 - eps`): Rankine zone, stress discontinuity along a ray from `O`,
 /// then the polar ODEs in the ray angle (4th-order Runge-Kutta, `steps` steps) up to the
@@ -656,26 +716,65 @@ pub fn polar_self_similar(
         }
     };
     let upper = m.alpha.min(m.mu) - 1e-9;
-    let wd0 = scan_root(target, 1e-6, upper).ok_or_else(|| {
-        SoilError::NoSolution("polar: no stress discontinuity satisfies the blade condition".into())
-    })?;
-    // Refine with the full step count.
     let target_full = |wd: f64| -> f64 {
         match polar_integrate(m.k, wd, m.alpha, steps, false) {
             Some((_, th, _)) => wrap(th - thb),
             None => f64::NAN,
         }
     };
+    // The root of the coarse integration, refined with the full step count in a bracket around
+    // it, else by a scan from a little below it to the range's end (near the small-rake limit
+    // the root lies within the coarse scan's last steps of the end, where the bracket leaves
+    // the finite range); a root that does not meet the blade condition to 1e-9 rad is none.
     let span = (upper - 1e-6) / 400.0;
-    let wd = bisect(
-        target_full,
-        (wd0 - 2.0 * span).max(1e-6),
-        (wd0 + 2.0 * span).min(upper),
-        1e-15,
-    )
-    .unwrap_or(wd0);
-    let (pb, _, prof) = polar_integrate(m.k, wd, m.alpha, steps, true)
-        .ok_or_else(|| SoilError::NoSolution("polar integration failed".into()))?;
+    let discontinuity = scan_root(target, 1e-6, upper)
+        .and_then(|wd0| {
+            let lo = (wd0 - 2.0 * span).max(1e-6);
+            bisect(target_full, lo, (wd0 + 2.0 * span).min(upper), 1e-15)
+                .or_else(|| scan_root(target_full, lo, upper))
+        })
+        .filter(|&wd| target_full(wd).abs() < 1e-9);
+    let (wd, (pb, _, prof)) = match discontinuity {
+        Some(wd) => {
+            let solved = polar_integrate(m.k, wd, m.alpha, steps, true)
+                .ok_or_else(|| SoilError::NoSolution("polar integration failed".into()))?;
+            (wd, solved)
+        }
+        None if m.alpha > m.mu => {
+            // No discontinuity meets the blade: the weak discontinuity on the ray mu does.
+            let target_branch = |t: f64| -> f64 {
+                match polar_branch(m.k, t, m.alpha, steps, false) {
+                    Some((_, th, _)) => wrap(th - thb),
+                    None => f64::NAN,
+                }
+            };
+            // Slopes from 0 (the Rankine state) to -1e9 (towards the discontinuity's limit).
+            let mut prev = (0.0, target_branch(0.0));
+            let mut root = None;
+            for j in -32..=36 {
+                let t = -(10f64.powf(j as f64 / 4.0));
+                let cur = (t, target_branch(t));
+                if prev.1.is_finite() && cur.1.is_finite() && prev.1 * cur.1 <= 0.0 {
+                    root = bisect(target_branch, cur.0, prev.0, 1e-13);
+                    break;
+                }
+                prev = cur;
+            }
+            let t = root.ok_or_else(|| {
+                SoilError::NoSolution(
+                    "polar: neither a stress discontinuity nor a weak one on the Rankine characteristic satisfies the blade condition".into(),
+                )
+            })?;
+            let solved = polar_branch(m.k, t, m.alpha, steps, true)
+                .ok_or_else(|| SoilError::NoSolution("polar integration failed".into()))?;
+            (m.mu, solved)
+        }
+        None => {
+            return Err(SoilError::NoSolution(
+                "polar: no stress discontinuity satisfies the blade condition".into(),
+            ))
+        }
+    };
     // sigma_n = gamma r pb (1 + k cos 2 eps); F = sigma_n-resultant / cos(delta) over L = h/sin a.
     let lb = 1.0 / m.alpha.sin();
     let fnn = pb * (1.0 + m.k * (2.0 * eps).cos()) * 0.5 * lb * lb;

@@ -344,3 +344,35 @@ fn small_rake_polar_solution_below_coulomb() {
     let above = SoilParams::granular(30.0, 20.0, lim + 0.05, 0.2);
     assert_eq!(characteristics(&above).unwrap().regime, "fan");
 }
+
+#[test]
+fn characteristics_solve_up_to_the_small_rake_limit_and_join_the_fan_smoothly() {
+    // Regression (session 19): below the small-rake limit the stress discontinuity nears the
+    // Rankine characteristic (45 - phi/2) and, for corn between 62.9 and 66 deg and wheat
+    // between about 57.5 and 60 deg, meets it before the blade condition holds: there was no
+    // solution ("no stress discontinuity satisfies the blade condition"), and close to it the
+    // coarse root was used unrefined (up to 0.8 % too high at 62.95 deg). Now a weak
+    // discontinuity on the characteristic fills the gap. Checked: every whole rake from 56 to
+    // 70 deg solves, with the force changing by at most 1.5 % a degree (it grows by about 1.2 %
+    // a degree here; the old jump was 0.8 % within 0.05 deg), and the fan starts at the
+    // small-rake limit.
+    for (phi, delta) in [(26.4, 14.3), (23.0, 15.8)] {
+        let lim = small_rake_limit_deg(phi, delta).unwrap();
+        let mut prev: Option<f64> = None;
+        for i in 0..=14 {
+            let alpha = 56.0 + i as f64;
+            let p = SoilParams::granular(phi, delta, alpha, 0.2);
+            let s = characteristics(&p).unwrap_or_else(|e| panic!("phi {phi}, alpha {alpha}: {e}"));
+            let regime = if alpha <= lim { "discontinuity" } else { "fan" };
+            assert_eq!(s.regime, regime, "phi {phi}, alpha {alpha} (limit {lim})");
+            if let Some(f) = prev {
+                assert!(
+                    (s.force.f / f - 1.0).abs() < 1.5e-2,
+                    "phi {phi}, alpha {alpha}: {} after {f}",
+                    s.force.f
+                );
+            }
+            prev = Some(s.force.f);
+        }
+    }
+}
