@@ -26,7 +26,11 @@
 //! fan would have a negative opening; a stress discontinuity from `O` replaces it. For the
 //! weighty cohesionless case (`q = c = 0`) the field is self-similar and solved exactly by the
 //! polar formulation ([`polar_self_similar`]); with `c`, `ca` or `q` the weightless uniform
-//! part (exact) is superposed on it (Terzaghi/Caquot superposition, approximate).
+//! part (exact) is superposed on it (Terzaghi/Caquot superposition, approximate). Just below
+//! the limit (corn 62.9-66 deg) the discontinuity would have to lie beyond the Rankine
+//! characteristic ray `45 - phi/2`: there a weak discontinuity on that ray (the field leaving
+//! the Rankine state continuously, with a free slope of theta) meets the blade instead, and
+//! joins the fan at the limit.
 
 use crate::error::SoilError;
 use crate::minimize::bisect;
