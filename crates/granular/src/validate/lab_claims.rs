@@ -36,122 +36,80 @@ const BAND: &str = "Sec. 4.3's band";
 const ITERATION: &str = "the thesis's density iteration";
 const CALIBRATED: &str = "issue 19's calibration tolerance";
 
-fn simulated(phi: f64, repose: f64, modulus: f64, bulk: f64, steel: f64) -> Vec<Row> {
-    vec![
-        (
-            "friction_angle_secant",
-            "internal friction angle (peak shear over the applied stress)",
-            Thesis::Value(phi),
-            Check::Near(2.0),
-            SIM,
-            "deg",
-            1.0,
-        ),
-        (
-            "repose_angle",
-            "angle of repose",
-            Thesis::Value(repose),
-            Check::Near(1.0),
-            SCATTER,
-            "deg",
-            1.0,
-        ),
-        (
-            "confined_modulus",
-            "confined modulus E' (loops 2-3, 10-80 kPa)",
-            Thesis::Value(modulus),
-            Check::Relative(0.25),
-            SIM,
-            "MPa",
-            1e-6,
-        ),
-        (
-            "bulk_density",
-            "bulk density after the density iteration",
-            Thesis::Value(bulk),
-            Check::Near(0.1),
-            ITERATION,
-            "kg/m^3",
-            1.0,
-        ),
-        (
-            "wall_friction_angle",
-            "material-steel friction angle (shear box on a steel plate)",
-            Thesis::Value(steel),
-            Check::Near(2.0),
-            SIM,
-            "deg",
-            1.0,
-        ),
-        (
-            "coordination",
-            "coordination number",
-            Thesis::Band([5.7, 6.2]),
-            Check::Inside,
-            BAND,
-            "1",
-            1.0,
-        ),
-        (
-            "porosity",
-            "2D porosity (Eq. 4.8)",
-            Thesis::Band([0.160, 0.195]),
-            Check::Inside,
-            BAND,
-            "1",
-            1.0,
-        ),
-    ]
+/// The quantities of Table 4.1's two columns: calibration.json's name, what, unit, the scale to
+/// the thesis's unit.
+const QUANTITIES: [(&str, &str, &str, f64); 5] = [
+    (
+        "friction_angle_secant",
+        "internal friction angle (peak shear over the applied stress)",
+        "deg",
+        1.0,
+    ),
+    ("repose_angle", "angle of repose", "deg", 1.0),
+    (
+        "confined_modulus",
+        "confined modulus E' (loops 2-3, 10-80 kPa)",
+        "MPa",
+        1e-6,
+    ),
+    (
+        "bulk_density",
+        "bulk density after the density iteration",
+        "kg/m^3",
+        1.0,
+    ),
+    (
+        "wall_friction_angle",
+        "material-steel friction angle (shear box on a steel plate)",
+        "deg",
+        1.0,
+    ),
+];
+
+/// The rows of a column: the thesis's values of [`QUANTITIES`] with their checks.
+fn rows(values: [f64; 5], checks: [(Check, &'static str); 5]) -> Vec<Row> {
+    QUANTITIES
+        .iter()
+        .zip(values.iter().zip(checks))
+        .map(|(&(key, what, unit, scale), (&v, (check, whose)))| {
+            (key, what, Thesis::Value(v), check, whose, unit, scale)
+        })
+        .collect()
 }
 
+/// Table 4.1's simulated column, and Sec. 4.3's packing bands.
+fn simulated(phi: f64, repose: f64, modulus: f64, bulk: f64, steel: f64) -> Vec<Row> {
+    let mut r = rows(
+        [phi, repose, modulus, bulk, steel],
+        [
+            (Check::Near(2.0), SIM),
+            (Check::Near(1.0), SCATTER),
+            (Check::Relative(0.25), SIM),
+            (Check::Near(0.1), ITERATION),
+            (Check::Near(2.0), SIM),
+        ],
+    );
+    for (key, what, band) in [
+        ("coordination", "coordination number", [5.7, 6.2]),
+        ("porosity", "2D porosity (Eq. 4.8)", [0.160, 0.195]),
+    ] {
+        r.push((key, what, Thesis::Band(band), Check::Inside, BAND, "1", 1.0));
+    }
+    r
+}
+
+/// Table 4.1's experimental column.
 fn calibrated(phi: f64, repose: f64, modulus: f64, bulk: f64, steel: f64) -> Vec<Row> {
-    vec![
-        (
-            "friction_angle_secant",
-            "internal friction angle (peak shear over the applied stress)",
-            Thesis::Value(phi),
-            Check::Near(1.0),
-            CALIBRATED,
-            "deg",
-            1.0,
-        ),
-        (
-            "repose_angle",
-            "angle of repose",
-            Thesis::Value(repose),
-            Check::Near(2.0),
-            CALIBRATED,
-            "deg",
-            1.0,
-        ),
-        (
-            "confined_modulus",
-            "confined modulus E'",
-            Thesis::Value(modulus),
-            Check::Relative(0.15),
-            CALIBRATED,
-            "MPa",
-            1e-6,
-        ),
-        (
-            "bulk_density",
-            "bulk density",
-            Thesis::Value(bulk),
-            Check::Near(0.1),
-            CALIBRATED,
-            "kg/m^3",
-            1.0,
-        ),
-        (
-            "wall_friction_angle",
-            "material-steel friction angle",
-            Thesis::Value(steel),
-            Check::Near(1.0),
-            CALIBRATED,
-            "deg",
-            1.0,
-        ),
-    ]
+    rows(
+        [phi, repose, modulus, bulk, steel],
+        [
+            (Check::Near(1.0), CALIBRATED),
+            (Check::Near(2.0), CALIBRATED),
+            (Check::Relative(0.15), CALIBRATED),
+            (Check::Near(0.1), CALIBRATED),
+            (Check::Near(1.0), CALIBRATED),
+        ],
+    )
 }
 
 fn columns() -> Vec<Column> {
