@@ -191,11 +191,14 @@ fn stored_results_are_read_back_and_held_against_the_thesis() {
         &json!({"complete": false}).to_string(),
     );
 
-    let claims = validate::claims(&Sources {
+    let src = Sources {
         results: &results,
         scenarios: &r.join("scenarios/thesis"),
         materials: &r.join("materials"),
-    });
+    };
+    // The stored results' claims (the theories' are the other test's).
+    let mut claims = validate::lab_claims::claims(&src);
+    claims.extend(validate::run_claims::claims(&src));
     let is = |text: &str, status: Status, measured: Option<f64>| {
         let c = find(&claims, text);
         assert_eq!(c.status, status, "{c:?}");

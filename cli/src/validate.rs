@@ -148,6 +148,7 @@ fn theory_plot(dir: &Path) -> Result<(String, String), CliError> {
         .enumerate()
     {
         let points: Vec<(f64, f64)> = (20..=90)
+            .step_by(2)
             .filter_map(|a| {
                 let p = SoilParams {
                     density: corn.bulk_density,

@@ -59,24 +59,30 @@ struct Case {
     characteristics: Result<soil_mech::BladeForce, SoilError>,
 }
 
-/// Every case of the matrix, both grains.
+/// Every case of the matrix, both grains (solved side by side; the order is the matrix's).
 fn matrix() -> Result<Vec<Case>, SoilError> {
-    let mut out = Vec::new();
-    for g in &GRAINS {
-        for &alpha in &RAKES {
-            for &h in &DEPTHS {
-                let p = params(g, alpha, h);
-                out.push(Case {
-                    grain: g.name,
-                    alpha,
-                    coulomb: Method::Coulomb.force(&p)?,
-                    logspiral: Method::LogSpiral.force(&p)?,
-                    characteristics: Method::Characteristics.force(&p),
-                });
-            }
-        }
-    }
-    Ok(out)
+    use rayon::prelude::*;
+    let cases: Vec<(&Grain, f64, f64)> = GRAINS
+        .iter()
+        .flat_map(|g| {
+            RAKES
+                .iter()
+                .flat_map(move |&a| DEPTHS.iter().map(move |&h| (g, a, h)))
+        })
+        .collect();
+    cases
+        .par_iter()
+        .map(|&(g, alpha, h)| {
+            let p = params(g, alpha, h);
+            Ok(Case {
+                grain: g.name,
+                alpha,
+                coulomb: Method::Coulomb.force(&p)?,
+                logspiral: Method::LogSpiral.force(&p)?,
+                characteristics: Method::Characteristics.force(&p),
+            })
+        })
+        .collect()
 }
 
 /// The relative differences |a - b| / b [%] of the draft Fx of a method from the
