@@ -84,6 +84,33 @@ fn with_no_results_every_stored_claim_is_missing_and_the_theories_are_computed()
     assert!(md.contains("granular calibrate ") && md.contains("corn.toml --out "));
     assert!(out.join("plots/theories_draft_vs_rake.png").is_file());
     assert!(!out.join("plots/blade_draft_vs_depth.png").exists());
+    // Bad input: exit 2, naming the flag, the value and what was expected.
+    let file = dir.join("not_a_directory");
+    std::fs::write(&file, "x").unwrap();
+    for flag in ["--results", "--out"] {
+        let other = if flag == "--out" {
+            "--results"
+        } else {
+            "--out"
+        };
+        let o = run(&[
+            "validate",
+            "--quick",
+            flag,
+            file.to_str().unwrap(),
+            other,
+            results.to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+        assert!(
+            text(&o).contains(&format!(
+                "{flag} {}: is a file: expected a directory",
+                file.display()
+            )),
+            "{}",
+            text(&o)
+        );
+    }
 }
 
 /// A finished run directory of the shipped case `case` with the given analysis summary and a
