@@ -14,6 +14,7 @@ use crate::runner::load_scenario;
 use crate::scenario::{ArmName, Scenario};
 use crate::CliError;
 pub use granular::compare::{dem_mean, soil_params, DemMean};
+use granular::validate::stored::Table;
 use soil_mech::Method;
 use std::path::{Path, PathBuf};
 
@@ -58,39 +59,25 @@ fn input(m: impl Into<String>) -> CliError {
     CliError::Input(m.into())
 }
 
-/// Reads the columns `names` of a series.csv.
+/// Reads the columns `names` of a series.csv (an empty cell is refused: a series has none).
 fn read_columns(path: &Path, names: &[String]) -> Result<Vec<Vec<f64>>, CliError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| input(format!("{}: cannot read the series: {e}", path.display())))?;
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
-    let idx: Vec<usize> = names
+    let table = Table::read(path).map_err(|e| input(format!("cannot read the series: {e}")))?;
+    names
         .iter()
         .map(|n| {
-            header.iter().position(|h| h == n).ok_or_else(|| {
-                input(format!(
-                    "{}: no column {n} (is this a run of the scenario?)",
-                    path.display()
-                ))
-            })
-        })
-        .collect::<Result<_, _>>()?;
-    let mut out = vec![Vec::new(); names.len()];
-    for (k, line) in lines.enumerate() {
-        let cells: Vec<&str> = line.split(',').collect();
-        for (c, &i) in idx.iter().enumerate() {
-            let v: f64 = cells.get(i).and_then(|s| s.parse().ok()).ok_or_else(|| {
-                input(format!(
-                    "{}: row {}: column {} is not a number",
+            let col = table
+                .column(n)
+                .map_err(|e| input(format!("{e} (is this a run of the scenario?)")))?;
+            match col.iter().position(|v| v.is_nan()) {
+                Some(k) => Err(input(format!(
+                    "{}: row {}: column {n} is not a number",
                     path.display(),
-                    k + 2,
-                    names[c]
-                ))
-            })?;
-            out[c].push(v);
-        }
-    }
-    Ok(out)
+                    k + 2
+                ))),
+                None => Ok(col),
+            }
+        })
+        .collect()
 }
 
 /// The soil parameters from flags are held to the rules of the `[compare]` section (hostile pass

@@ -13,7 +13,7 @@ use crate::plot::{line_plot, palette, Series};
 use crate::CliError;
 use clap::Args;
 use granular::validate::{self, lab_claims, report, run_claims, soil_claims, Sources};
-use soil_mech::{Method, SoilParams};
+use soil_mech::Method;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -150,10 +150,7 @@ fn theory_plot(dir: &Path) -> Result<(String, String), CliError> {
         let points: Vec<(f64, f64)> = (20..=90)
             .step_by(2)
             .filter_map(|a| {
-                let p = SoilParams {
-                    density: corn.bulk_density,
-                    ..SoilParams::granular(corn.phi_deg, corn.delta_deg, a as f64, 0.2)
-                };
+                let p = corn.blade(a as f64, 0.2);
                 let f = m.force(&p).ok()?;
                 Some((
                     a as f64,
@@ -197,15 +194,7 @@ fn draft_plot(src: &Sources, dir: &Path) -> Result<Option<(String, String)>, Cli
         }
         let theory: Vec<(f64, f64)> = (5..=35)
             .filter_map(|h| {
-                let p = SoilParams {
-                    density: corn.bulk_density,
-                    ..SoilParams::granular(
-                        corn.phi_deg,
-                        corn.delta_deg,
-                        alpha as f64,
-                        h as f64 / 100.0,
-                    )
-                };
+                let p = corn.blade(alpha as f64, h as f64 / 100.0);
                 Method::Characteristics
                     .force(&p)
                     .ok()

@@ -594,14 +594,26 @@ pub struct PolarSolution {
     pub profile: Vec<[f64; 3]>,
 }
 
-fn polar_rhs(k: f64, w: f64, p: f64, th: f64) -> Option<(f64, f64)> {
+/// The polar ODEs as the linear system M [p', theta'] = r at (omega, p, theta): the rows
+/// ((m11, m12, r1), (m21, m22, r2)).
+fn polar_system(k: f64, w: f64, p: f64, th: f64) -> [[f64; 3]; 2] {
     let a = 2.0 * th - w;
-    let m11 = -w.sin() + k * a.sin();
-    let m12 = 2.0 * k * p * a.cos();
-    let m21 = w.cos() - k * a.cos();
-    let m22 = 2.0 * k * p * a.sin();
-    let r1 = -p * (w.cos() + k * a.cos());
-    let r2 = 1.0 - p * (w.sin() + k * a.sin());
+    [
+        [
+            -w.sin() + k * a.sin(),
+            2.0 * k * p * a.cos(),
+            -p * (w.cos() + k * a.cos()),
+        ],
+        [
+            w.cos() - k * a.cos(),
+            2.0 * k * p * a.sin(),
+            1.0 - p * (w.sin() + k * a.sin()),
+        ],
+    ]
+}
+
+fn polar_rhs(k: f64, w: f64, p: f64, th: f64) -> Option<(f64, f64)> {
+    let [[m11, m12, r1], [m21, m22, r2]] = polar_system(k, w, p, th);
     let det = m11 * m22 - m12 * m21;
     if det.abs() < 1e-12 * (1.0 + p.abs()) {
         return None;
@@ -681,10 +693,7 @@ fn polar_branch(
 ) -> Option<(f64, f64, Vec<[f64; 3]>)> {
     let mu = FRAC_PI_4 - 0.5 * k.asin();
     let pr = mu.sin() / (1.0 - k);
-    let a = -mu;
-    let m11 = -mu.sin() + k * a.sin();
-    let m12 = 2.0 * k * pr * a.cos();
-    let r1 = -pr * (mu.cos() + k * a.cos());
+    let [[m11, m12, r1], _] = polar_system(k, mu, pr, 0.0);
     let pd = (r1 - m12 * t) / m11;
     // Leave the singular ray by a step short enough for the linear start (theta = e t small).
     let e = 1e-7 * (alpha - mu) / (1.0 + t.abs()).sqrt();

@@ -8,7 +8,7 @@
 //! experimental column, within issue 19's calibration tolerances.
 
 use super::stored::{json, number_at};
-use super::{Check, Claim, Sources, Spec, Thesis};
+use super::{Claim, Expect, Sources, Spec};
 use std::path::Path;
 
 /// One material report and the column of Table 4.1 it is held against.
@@ -23,8 +23,7 @@ struct Column {
 type Row = (
     &'static str,
     &'static str,
-    Thesis,
-    Check,
+    Expect,
     &'static str,
     &'static str,
     f64,
@@ -67,49 +66,41 @@ const QUANTITIES: [(&str, &str, &str, f64); 5] = [
 ];
 
 /// The rows of a column: the thesis's values of [`QUANTITIES`] with their checks.
-fn rows(values: [f64; 5], checks: [(Check, &'static str); 5]) -> Vec<Row> {
+fn rows(expects: [(Expect, &'static str); 5]) -> Vec<Row> {
     QUANTITIES
         .iter()
-        .zip(values.iter().zip(checks))
-        .map(|(&(key, what, unit, scale), (&v, (check, whose)))| {
-            (key, what, Thesis::Value(v), check, whose, unit, scale)
-        })
+        .zip(expects)
+        .map(|(&(key, what, unit, scale), (expect, whose))| (key, what, expect, whose, unit, scale))
         .collect()
 }
 
 /// Table 4.1's simulated column, and Sec. 4.3's packing bands.
 fn simulated(phi: f64, repose: f64, modulus: f64, bulk: f64, steel: f64) -> Vec<Row> {
-    let mut r = rows(
-        [phi, repose, modulus, bulk, steel],
-        [
-            (Check::Near(2.0), SIM),
-            (Check::Near(1.0), SCATTER),
-            (Check::Relative(0.25), SIM),
-            (Check::Near(0.1), ITERATION),
-            (Check::Near(2.0), SIM),
-        ],
-    );
+    let mut r = rows([
+        (Expect::Near(phi, 2.0), SIM),
+        (Expect::Near(repose, 1.0), SCATTER),
+        (Expect::Relative(modulus, 0.25), SIM),
+        (Expect::Near(bulk, 0.1), ITERATION),
+        (Expect::Near(steel, 2.0), SIM),
+    ]);
     for (key, what, band) in [
         ("coordination", "coordination number", [5.7, 6.2]),
         ("porosity", "2D porosity (Eq. 4.8)", [0.160, 0.195]),
     ] {
-        r.push((key, what, Thesis::Band(band), Check::Inside, BAND, "1", 1.0));
+        r.push((key, what, Expect::Band(band), BAND, "1", 1.0));
     }
     r
 }
 
 /// Table 4.1's experimental column.
 fn calibrated(phi: f64, repose: f64, modulus: f64, bulk: f64, steel: f64) -> Vec<Row> {
-    rows(
-        [phi, repose, modulus, bulk, steel],
-        [
-            (Check::Near(1.0), CALIBRATED),
-            (Check::Near(2.0), CALIBRATED),
-            (Check::Relative(0.15), CALIBRATED),
-            (Check::Near(0.1), CALIBRATED),
-            (Check::Near(1.0), CALIBRATED),
-        ],
-    )
+    rows([
+        (Expect::Near(phi, 1.0), CALIBRATED),
+        (Expect::Near(repose, 2.0), CALIBRATED),
+        (Expect::Relative(modulus, 0.15), CALIBRATED),
+        (Expect::Near(bulk, 0.1), CALIBRATED),
+        (Expect::Near(steel, 1.0), CALIBRATED),
+    ])
 }
 
 fn columns() -> Vec<Column> {
@@ -184,22 +175,15 @@ pub fn claims(src: &Sources) -> Vec<Claim> {
         } else {
             Err(make)
         };
-        for (key, what, thesis, check, whose, unit, scale) in &col.rows {
+        for (key, what, expect, whose, unit, scale) in &col.rows {
             let m = report.clone().and_then(|v| {
                 let x = number_at(&v, &format!("quantities/{key}/measured"), &file)?;
                 Ok((x * scale, format!("{}: {key}", file.display())))
             });
             out.push(
-                Spec::new(
-                    col.group,
-                    *what,
-                    "Table 4.1, Sec. 4.3",
-                    *thesis,
-                    *check,
-                    unit,
-                )
-                .tolerance_of(whose)
-                .judge(m),
+                Spec::new(col.group, *what, "Table 4.1, Sec. 4.3", *expect, unit)
+                    .tolerance_of(whose)
+                    .judge(m),
             );
         }
         if col.stem == "corn" || col.stem == "wheat" {
@@ -212,8 +196,7 @@ pub fn claims(src: &Sources) -> Vec<Claim> {
                     col.group,
                     "the oedometer's global stiffness E' A / L over kn",
                     "Sec. 4.4",
-                    Thesis::Value(0.83),
-                    Check::Relative(0.25),
+                    Expect::Relative(0.83, 0.25),
                     "1",
                 )
                 .tolerance_of(SIM)

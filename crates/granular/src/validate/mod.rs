@@ -32,19 +32,55 @@ pub enum Thesis {
     Band([f64; 2]),
 }
 
-/// How a measured value is held against the thesis's.
+/// What the thesis says and how a measured value is held against it.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Check {
-    /// Within `tol` of the thesis's value (absolute, in the claim's unit).
-    Near(f64),
-    /// Within `tol` of the thesis's value, relative (0.25: 25 %).
-    Relative(f64),
-    /// Inside the thesis's band (bounds included).
-    Inside,
+pub enum Expect {
+    /// Within an absolute tolerance (second) of the thesis's value (first), in the claim's unit.
+    Near(f64, f64),
+    /// Within a relative tolerance (second; 0.25: 25 %) of the thesis's value (first).
+    Relative(f64, f64),
     /// At most the thesis's value.
-    AtMost,
+    AtMost(f64),
     /// At least the thesis's value.
-    AtLeast,
+    AtLeast(f64),
+    /// Inside the thesis's band `[low, high]` (bounds included).
+    Band([f64; 2]),
+}
+
+impl Expect {
+    /// The thesis's value or band.
+    pub fn thesis(&self) -> Thesis {
+        match *self {
+            Expect::Near(v, _)
+            | Expect::Relative(v, _)
+            | Expect::AtMost(v)
+            | Expect::AtLeast(v) => Thesis::Value(v),
+            Expect::Band(b) => Thesis::Band(b),
+        }
+    }
+
+    /// Whether `x` meets it.
+    pub fn meets(&self, x: f64) -> bool {
+        match *self {
+            Expect::Near(v, t) => (x - v).abs() <= t,
+            Expect::Relative(v, t) => (x - v).abs() <= t * v.abs(),
+            Expect::AtMost(v) => x <= v,
+            Expect::AtLeast(v) => x >= v,
+            Expect::Band([lo, hi]) => x >= lo && x <= hi,
+        }
+    }
+
+    /// The check in words, with the claim's `unit` ("1": none).
+    fn describe(&self, unit: &str) -> String {
+        match *self {
+            Expect::Near(_, t) if unit == "1" => format!("within {}", number(t)),
+            Expect::Near(_, t) => format!("within {} {unit}", number(t)),
+            Expect::Relative(_, t) => format!("within {} %", number(100.0 * t)),
+            Expect::AtMost(_) => "at most the thesis's value".into(),
+            Expect::AtLeast(_) => "at least the thesis's value".into(),
+            Expect::Band(_) => "inside the thesis's band".into(),
+        }
+    }
 }
 
 /// A claim's verdict.
@@ -68,10 +104,8 @@ pub struct Spec {
     pub claim: String,
     /// Where the thesis states it.
     pub source: &'static str,
-    /// The thesis's value or band.
-    pub thesis: Thesis,
-    /// How the measured value is held against it.
-    pub check: Check,
+    /// The thesis's value or band and the check.
+    pub expect: Expect,
     /// Whose tolerance the check is: the thesis's stated scatter, an issue's bar, or the
     /// project's (where the thesis states none).
     pub tolerance_of: &'static str,
@@ -111,16 +145,14 @@ impl Spec {
         group: impl Into<String>,
         claim: impl Into<String>,
         source: &'static str,
-        thesis: Thesis,
-        check: Check,
+        expect: Expect,
         unit: &'static str,
     ) -> Spec {
         Spec {
             group: group.into(),
             claim: claim.into(),
             source,
-            thesis,
-            check,
+            expect,
             tolerance_of: "the project's: the thesis states none",
             unit,
         }
@@ -132,32 +164,11 @@ impl Spec {
         self
     }
 
-    /// Whether `x` meets the check.
-    pub fn meets(&self, x: f64) -> bool {
-        match (self.check, self.thesis) {
-            (Check::Near(t), Thesis::Value(v)) => (x - v).abs() <= t,
-            (Check::Relative(t), Thesis::Value(v)) => (x - v).abs() <= t * v.abs(),
-            (Check::AtMost, Thesis::Value(v)) => x <= v,
-            (Check::AtLeast, Thesis::Value(v)) => x >= v,
-            (Check::Inside, Thesis::Value(v)) => x == v,
-            (_, Thesis::Band([lo, hi])) => x >= lo && x <= hi,
-        }
-    }
-
-    /// The check in words.
+    /// The check in words, and whose it is.
     pub fn tolerance(&self) -> String {
-        let unit = if self.unit == "1" { "" } else { self.unit };
-        let what = match (self.check, self.thesis) {
-            (Check::Near(t), _) => format!("within {} {unit}", number(t)),
-            (Check::Relative(t), _) => format!("within {} %", number(100.0 * t)),
-            (Check::AtMost, _) => "at most the thesis's value".into(),
-            (Check::AtLeast, _) => "at least the thesis's value".into(),
-            (Check::Inside, Thesis::Value(_)) => "the thesis's value".into(),
-            (_, Thesis::Band(_)) => "inside the thesis's band".into(),
-        };
         format!(
             "{} ({})",
-            what.replace("  ", " ").trim_end(),
+            self.expect.describe(self.unit),
             self.tolerance_of
         )
     }
@@ -168,7 +179,7 @@ impl Spec {
         let tolerance = self.tolerance();
         let (measured, status, evidence) = match m {
             Ok((x, e)) if x.is_finite() => {
-                let s = if self.meets(x) {
+                let s = if self.expect.meets(x) {
                     Status::Pass
                 } else {
                     Status::Fail
@@ -182,7 +193,7 @@ impl Spec {
             group: self.group,
             claim: self.claim,
             source: self.source,
-            thesis: self.thesis,
+            thesis: self.expect.thesis(),
             measured,
             unit: self.unit,
             tolerance,
@@ -240,27 +251,32 @@ pub fn tally(claims: &[Claim]) -> (usize, usize, usize) {
 mod tests {
     use super::*;
 
-    fn spec(thesis: Thesis, check: Check) -> Spec {
-        Spec::new("g", "c", "Sec. 5.3", thesis, check, "deg")
+    fn spec(expect: Expect) -> Spec {
+        Spec::new("g", "c", "Sec. 5.3", expect, "deg")
     }
 
     #[test]
     fn checks_hold_a_value_against_the_thesis() {
-        let near = spec(Thesis::Value(41.0), Check::Near(3.0));
+        let near = Expect::Near(41.0, 3.0);
         assert!(near.meets(44.0) && near.meets(38.0) && !near.meets(44.1));
-        let rel = spec(Thesis::Value(2.05e6), Check::Relative(0.25));
+        let rel = Expect::Relative(2.05e6, 0.25);
         assert!(rel.meets(1.6e6) && !rel.meets(1.5e6));
-        let band = spec(Thesis::Band([0.3, 0.5]), Check::Inside);
+        let band = Expect::Band([0.3, 0.5]);
         assert!(band.meets(0.3) && band.meets(0.5) && !band.meets(0.29));
-        let most = spec(Thesis::Value(8.1), Check::AtMost);
+        let most = Expect::AtMost(8.1);
         assert!(most.meets(8.1) && !most.meets(8.2));
-        let least = spec(Thesis::Value(1.0), Check::AtLeast);
+        let least = Expect::AtLeast(1.0);
         assert!(least.meets(1.0) && !least.meets(0.99));
+        assert_eq!(
+            spec(near).tolerance(),
+            "within 3 deg (the project's: the thesis states none)"
+        );
+        assert_eq!(band.thesis(), Thesis::Band([0.3, 0.5]));
     }
 
     #[test]
     fn a_missing_or_non_finite_value_is_never_a_pass() {
-        let s = spec(Thesis::Value(1.0), Check::AtLeast);
+        let s = spec(Expect::AtLeast(1.0));
         let c = s.clone().judge(Err("no run".into()));
         assert_eq!((c.status, c.measured), (Status::Missing, None));
         let c = s.clone().judge(Ok((f64::NAN, "x".into())));

@@ -4,8 +4,9 @@
 //! analysis/ and series.csv).
 
 use super::stored::{RunDir, Table};
-use super::{Check, Claim, Measured, Sources, Spec, Thesis};
+use super::{Claim, Expect, Measured, Sources, Spec};
 use crate::compare::{dem_mean, soil_params};
+use crate::scenario::{bucket_spec, Scenario};
 use soil_mech::Method;
 use std::path::Path;
 
@@ -23,21 +24,13 @@ const TRAVEL_TOLERANCE: f64 = 0.05;
 /// that makes it (`set`: the keys it is run with). A run of another scenario (its title not the
 /// shipped case's) does not count.
 fn open_dir(src: &Sources, case: &str, dir: &Path, set: &str) -> Result<RunDir, String> {
-    let file = src.scenarios.join(format!("{case}.toml"));
     let make = format!(
         "granular run {}{set} --out {}",
-        file.display(),
+        src.scenarios.join(format!("{case}.toml")).display(),
         dir.display()
     );
     let run = RunDir::open(dir).map_err(|why| format!("{why}: {make}"))?;
-    let text = std::fs::read_to_string(&file).map_err(|e| {
-        format!(
-            "{}: {e}: the shipped case is needed to check the run",
-            file.display()
-        )
-    })?;
-    let shipped = crate::scenario::parse(&file.display().to_string(), &text)
-        .map_err(|e| format!("{}: {e}", file.display()))?;
+    let shipped = shipped(src, case)?;
     if run.scenario.input.title != shipped.input.title {
         return Err(format!(
             "{} holds a run of \"{}\", not of the case \"{}\": {make}",
@@ -47,6 +40,31 @@ fn open_dir(src: &Sources, case: &str, dir: &Path, set: &str) -> Result<RunDir, 
         ));
     }
     Ok(run)
+}
+
+/// The shipped scenario of a case.
+fn shipped(src: &Sources, case: &str) -> Result<Scenario, String> {
+    let file = src.scenarios.join(format!("{case}.toml"));
+    let text = std::fs::read_to_string(&file).map_err(|e| {
+        format!(
+            "{}: {e}: the shipped case is needed to check the run",
+            file.display()
+        )
+    })?;
+    crate::scenario::parse(&file.display().to_string(), &text)
+        .map_err(|e| format!("{}: {e}", file.display()))
+}
+
+/// A bucket case's bucket length [m] and the speed [m/s] its stage "drag" moves it at.
+fn two_lengths_drag(s: &Scenario) -> Option<(f64, f64)> {
+    let bucket = s.buckets.first()?;
+    let drag = s.stages.iter().find(|st| st.name == "drag")?;
+    let v = drag
+        .motion
+        .iter()
+        .find(|m| m.wall == bucket.name)?
+        .velocity?[0];
+    (v > 0.0).then(|| (bucket_spec(bucket).length, v))
 }
 
 /// The run directory of a case under the results.
@@ -140,7 +158,7 @@ fn part_share(run: &Result<RunDir, String>, part: &str, component: &str, up_to: 
 
 /// A claim of a case in percent: what, the thesis's value, the check, whose tolerance, the
 /// measurement.
-type Row = (String, Thesis, Check, &'static str, Measured);
+type Row = (String, Expect, &'static str, Measured);
 
 /// Judges the rows of a case.
 fn push_rows<const N: usize>(
@@ -150,9 +168,9 @@ fn push_rows<const N: usize>(
     source: &'static str,
     rows: [Row; N],
 ) {
-    for (what, thesis, check, whose, m) in rows {
+    for (what, expect, whose, m) in rows {
         out.push(
-            Spec::new(group, format!("{case}: {what}"), source, thesis, check, "%")
+            Spec::new(group, format!("{case}: {what}"), source, expect, "%")
                 .tolerance_of(whose)
                 .judge(m),
         );
@@ -184,8 +202,7 @@ fn blade_claims(src: &Sources, out: &mut Vec<Claim>) {
                 g,
                 format!("{case}: the application point over the immersed depth (second half of the travel)"),
                 "Sec. 5.3",
-                Thesis::Band([0.30, 0.50]),
-                Check::Inside,
+                Expect::Band([0.30, 0.50]),
                 "1",
             )
             .tolerance_of("the thesis's range")
@@ -227,8 +244,7 @@ fn blade_claims(src: &Sources, out: &mut Vec<Claim>) {
                     "alpha {alpha}: the draft grows as h^n with n = 2 (Eq. 5.4), over h 100-300 mm"
                 ),
                 "Sec. 5.2, Eq. 5.4",
-                Thesis::Value(2.0),
-                Check::Near(0.25),
+                Expect::Near(2.0, 0.25),
                 "1",
             )
             .judge(m),
@@ -241,43 +257,38 @@ fn blade_claims(src: &Sources, out: &mut Vec<Claim>) {
         let claims = [
             (
                 "the kinetic energy at the end",
-                Thesis::Value(0.005),
-                Check::AtMost,
+                Expect::AtMost(0.005),
                 "the thesis's bound",
                 analysed(&run, "energy/shares/kinetic", 100.0),
             ),
             (
                 "the strain energy after 150 mm of travel",
-                Thesis::Value(5.0),
-                Check::AtMost,
+                Expect::AtMost(5.0),
                 "the thesis's bound",
                 share_from(&run, "strain_share", 0.15),
             ),
             (
                 "the body work (gravity) at the end",
-                Thesis::Value(body),
-                Check::Near(5.0),
+                Expect::Near(body, 5.0),
                 "the project's: the thesis gives one value",
                 analysed(&run, "energy/shares/body", 100.0),
             ),
             (
                 "the frictional work at the end",
-                Thesis::Band([46.0, 52.0]),
-                Check::Inside,
+                Expect::Band([46.0, 52.0]),
                 "the thesis's range",
                 analysed(&run, "energy/shares/friction", 100.0),
             ),
         ];
         let claims =
-            claims.map(|(what, t, c, w, m)| (format!("{what}, of the boundary work"), t, c, w, m));
+            claims.map(|(what, e, w, m)| (format!("{what}, of the boundary work"), e, w, m));
         push_rows(out, BLADE, &case, "Sec. 5.3", claims);
         out.push(
             Spec::new(
                 BLADE,
                 format!("{case}: the friction at particle-wall contacts (blade and rig), of all friction"),
                 "Sec. 5.3",
-                Thesis::Band(wall),
-                Check::Inside,
+                Expect::Band(wall),
                 "%",
             )
             .tolerance_of("the thesis's range, for the blade alone")
@@ -292,8 +303,7 @@ fn blade_claims(src: &Sources, out: &mut Vec<Claim>) {
                 "{case}: the rupture line's angle by the 2 % rule (theory 45 - phi/2 = 32 deg)"
             ),
             "Sec. 5.4",
-            Thesis::Value(41.0),
-            Check::Near(3.0),
+            Expect::Near(41.0, 3.0),
             "deg",
         )
         .judge(analysed(
@@ -331,8 +341,7 @@ fn blade_claims(src: &Sources, out: &mut Vec<Claim>) {
             CONSTANT,
             format!("{case}: the DEM draft over 150-250 mm lies above the characteristics' (their ratio)"),
             "Sec. 5.3",
-            Thesis::Value(1.0),
-            Check::AtLeast,
+            Expect::AtLeast(1.0),
             "1",
         )
         .tolerance_of("the thesis: DEM and experiment above the theory")
@@ -358,64 +367,55 @@ fn bucket_claims(src: &Sources, out: &mut Vec<Claim>) {
     let claims = [
         (
             "the boundary work's x part",
-            Thesis::Value(85.0),
-            Check::Near(5.0),
+            Expect::Near(85.0, 5.0),
             "the project's: the thesis gives one value",
             analysed(&run, "energy/x_share_of_tool_work", 100.0),
         ),
         (
             "the kinetic energy at the end, of the boundary work",
-            Thesis::Value(0.1),
-            Check::AtMost,
+            Expect::AtMost(0.1),
             "the thesis's bound",
             analysed(&run, "energy/shares/kinetic", 100.0),
         ),
         (
             "damping and friction, of the boundary work",
-            Thesis::Value(90.0),
-            Check::Near(5.0),
+            Expect::Near(90.0, 5.0),
             "the project's: \"about 90 %\"",
             dissipated,
         ),
         (
             "the friction at particle-wall contacts (bucket and rig), of all friction",
-            Thesis::Band([21.0, 40.0]),
-            Check::Inside,
+            Expect::Band([21.0, 40.0]),
             "the thesis's range, for the bucket alone",
             analysed(&run, "energy/shares/wall_share_of_friction", 100.0),
         ),
         (
             "the friction at particle-wall contacts, of the boundary work",
-            Thesis::Band([12.0, 18.0]),
-            Check::Inside,
+            Expect::Band([12.0, 18.0]),
             "the thesis's range, for the bucket alone",
             analysed(&run, "energy/shares/friction_particle_wall", 100.0),
         ),
         (
             "Table 6.1 at 800 mm: the potential energy (body work)",
-            Thesis::Value(7.6),
-            Check::Near(2.0),
+            Expect::Near(7.6, 2.0),
             "the project's: the thesis gives one value",
             analysed(&run, "energy/shares/body", 100.0),
         ),
         (
             "Table 6.1 at 800 mm: the bucket-material friction",
-            Thesis::Value(31.9),
-            Check::Near(2.0),
+            Expect::Near(31.9, 2.0),
             "the project's: the thesis gives one value",
             analysed(&run, "energy/shares/friction_particle_wall", 100.0),
         ),
         (
             "the tooth's share of the x-force up to 400 mm",
-            Thesis::Band([20.0, 30.0]),
-            Check::Inside,
+            Expect::Band([20.0, 30.0]),
             "the thesis's range",
             part_share(&run, "tooth", "fx", PART_TRAVEL),
         ),
         (
             "the bottom's share of the y-force up to 400 mm",
-            Thesis::Band([70.0, 85.0]),
-            Check::Inside,
+            Expect::Band([70.0, 85.0]),
             "the thesis's range",
             part_share(&run, "bottom", "fy", PART_TRAVEL),
         ),
@@ -425,7 +425,7 @@ fn bucket_claims(src: &Sources, out: &mut Vec<Claim>) {
         BUCKET,
         b10,
         "Sec. 6.2-6.3",
-        claims.map(|(what, t, c, w, m)| (what.to_string(), t, c, w, m)),
+        claims.map(|(what, e, w, m)| (what.to_string(), e, w, m)),
     );
     let b20 = "bucket_corn_b20_w138p3";
     out.push(
@@ -433,8 +433,7 @@ fn bucket_claims(src: &Sources, out: &mut Vec<Claim>) {
             BUCKET,
             format!("{b20}: the potential energy (body work) at 800 mm, of the boundary work"),
             "Sec. 6.3",
-            Thesis::Value(11.5),
-            Check::Near(2.0),
+            Expect::Near(11.5, 2.0),
             "%",
         )
         .judge(analysed(&open(src, b20), "energy/shares/body", 100.0)),
@@ -457,8 +456,7 @@ fn bucket_claims(src: &Sources, out: &mut Vec<Claim>) {
             BUCKET,
             "the bucket velocity ratio is lower for a larger tilt beta (1: yes, 0: no)",
             "Sec. 6.1",
-            Thesis::Value(1.0),
-            Check::AtLeast,
+            Expect::AtLeast(1.0),
             "1",
         )
         .tolerance_of("a yes or no")
@@ -468,14 +466,12 @@ fn bucket_claims(src: &Sources, out: &mut Vec<Claim>) {
     for (beta, thesis) in [(0, 27.0), (20, 43.0)] {
         let case = format!("bucket_corn_b{beta}_w138p3");
         let m = (|| {
-            let base = open(src, &case);
-            let length = base
-                .as_ref()
-                .ok()
-                .and_then(|r| r.scenario.buckets.first())
-                .map(|b| crate::scenario::bucket_spec(b).length)
-                .unwrap_or(0.22);
-            let duration = 2.0 * length / 0.01;
+            // Two bucket lengths at the drag stage's speed, from the shipped case.
+            let shipped = shipped(src, &case)?;
+            let (length, speed) = two_lengths_drag(&shipped).ok_or_else(|| {
+                format!("{case}: the shipped case has no bucket dragged by its drag stage")
+            })?;
+            let duration = 2.0 * length / speed;
             let run = open_variant(
                 src,
                 &case,
@@ -504,8 +500,7 @@ fn bucket_claims(src: &Sources, out: &mut Vec<Claim>) {
                 BUCKET,
                 format!("{case}: the reduced fill after two bucket lengths"),
                 "Sec. 6.4",
-                Thesis::Value(thesis),
-                Check::Near(6.0),
+                Expect::Near(thesis, 6.0),
                 "%",
             )
             .tolerance_of("the thesis's DEM-to-experiment scatter")

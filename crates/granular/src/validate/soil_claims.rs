@@ -1,7 +1,7 @@
 //! The thesis's claims about the classical predictions (Sec. 5.2-5.3, App. G), computed by
 //! `soil_mech` at once: no stored result is needed.
 
-use super::{Check, Claim, Measured, Spec, Thesis};
+use super::{Claim, Expect, Measured, Spec};
 use soil_mech::{
     bucket_energy_breakdown, coulomb, optimum_rake_angle, rankine, BucketEnergyParams, Method,
     SoilError, SoilParams,
@@ -43,10 +43,13 @@ pub const DEPTHS: [f64; 6] = [0.10, 0.15, 0.20, 0.25, 0.30, 0.35];
 
 const GROUP: &str = "Soil mechanics (Sec. 5.2-5.3, App. G)";
 
-fn params(g: &Grain, alpha: f64, h: f64) -> SoilParams {
-    SoilParams {
-        density: g.bulk_density,
-        ..SoilParams::granular(g.phi_deg, g.delta_deg, alpha, h)
+impl Grain {
+    /// The blade of rake `alpha` [deg] at depth `h` [m] in this grain (B = 0.2 m).
+    pub fn blade(&self, alpha: f64, h: f64) -> SoilParams {
+        SoilParams {
+            density: self.bulk_density,
+            ..SoilParams::granular(self.phi_deg, self.delta_deg, alpha, h)
+        }
     }
 }
 
@@ -73,7 +76,7 @@ fn matrix() -> Result<Vec<Case>, SoilError> {
     cases
         .par_iter()
         .map(|&(g, alpha, h)| {
-            let p = params(g, alpha, h);
+            let p = g.blade(alpha, h);
             Ok(Case {
                 grain: g.name,
                 alpha,
@@ -115,7 +118,7 @@ fn max_and_mean(d: &[f64]) -> (f64, f64) {
 /// How far [%] the log-spiral's force magnitude lies above the characteristics' (corn, h 0.2 m)
 /// at rake `alpha`.
 fn logspiral_over_characteristics(g: &Grain, alpha: f64) -> Measured {
-    let p = params(g, alpha, 0.2);
+    let p = g.blade(alpha, 0.2);
     let ls = Method::LogSpiral
         .force(&p)
         .map_err(|e| format!("soil_mech: {e}"))?;
@@ -143,8 +146,8 @@ pub fn claims() -> Vec<Claim> {
 
     // Coulomb's wedge at alpha 90, delta 0 is Rankine's passive state.
     let p = SoilParams {
-        density: corn.bulk_density,
-        ..SoilParams::granular(corn.phi_deg, 0.0, 90.0, 0.2)
+        delta_deg: 0.0,
+        ..corn.blade(90.0, 0.2)
     };
     let wedge = coulomb(&p);
     out.push(
@@ -152,8 +155,7 @@ pub fn claims() -> Vec<Claim> {
             GROUP,
             "Coulomb's wedge at alpha 90, delta 0 gives Rankine's force (ratio of the two)",
             "Sec. 2.2 (digest 5)",
-            Thesis::Value(1.0),
-            Check::Near(1e-6),
+            Expect::Near(1.0, 1e-6),
             "1",
         )
         .tolerance_of("the minimiser's resolution")
@@ -170,8 +172,7 @@ pub fn claims() -> Vec<Claim> {
             GROUP,
             "... and its rupture plane at 45 - phi/2 (corn: 31.8 deg)",
             "Sec. 2.2 (digest 5)",
-            Thesis::Value(45.0 - corn.phi_deg / 2.0),
-            Check::Near(0.05),
+            Expect::Near(45.0 - corn.phi_deg / 2.0, 0.05),
             "deg",
         )
         .tolerance_of("the minimiser's resolution")
@@ -191,13 +192,12 @@ pub fn claims() -> Vec<Claim> {
                     g.name, g.phi_deg, g.delta_deg
                 ),
                 "Sec. 5.2",
-                Thesis::Value(thesis),
-                Check::Near(0.5),
+                Expect::Near(thesis, 0.5),
                 "deg",
             )
             .tolerance_of("the thesis gives whole degrees")
             .judge(soil(
-                optimum_rake_angle(Method::Coulomb, &params(g, 90.0, 0.2))
+                optimum_rake_angle(Method::Coulomb, &g.blade(90.0, 0.2))
                     .map(|(a, _)| (a, "soil_mech::optimum_rake_angle(Coulomb)".into())),
             )),
         );
@@ -231,8 +231,7 @@ pub fn claims() -> Vec<Claim> {
                 GROUP,
                 format!("the largest difference of the {name} draft from the characteristics'"),
                 "Sec. 5.3",
-                Thesis::Value(max),
-                Check::AtMost,
+                Expect::AtMost(max),
                 "%",
             )
             .tolerance_of("the thesis's bound")
@@ -245,8 +244,7 @@ pub fn claims() -> Vec<Claim> {
                 GROUP,
                 format!("the mean difference of the {name} draft from the characteristics'"),
                 "Sec. 5.3",
-                Thesis::Value(mean),
-                Check::Near(1.0),
+                Expect::Near(mean, 1.0),
                 "%",
             )
             .judge(soil(d.clone().map(
@@ -259,8 +257,7 @@ pub fn claims() -> Vec<Claim> {
                     GROUP,
                     "Coulomb overestimates the x- and y-force everywhere (1: yes, 0: no)",
                     "Sec. 5.2",
-                    Thesis::Value(1.0),
-                    Check::AtLeast,
+                    Expect::AtLeast(1.0),
                     "1",
                 )
                 .tolerance_of("a yes or no")
@@ -277,17 +274,16 @@ pub fn claims() -> Vec<Claim> {
     }
     // Sec. 5.2: "for rake angles less than 77 deg the logarithmic spiral method underestimates
     // the force magnitude and for angles above 77 deg it overestimates" (the characteristics').
-    for (alpha, side, check) in [
-        (60.0, "under", Check::AtMost),
-        (90.0, "over", Check::AtLeast),
+    for (alpha, side, expect) in [
+        (60.0, "under", Expect::AtMost(0.0)),
+        (90.0, "over", Expect::AtLeast(0.0)),
     ] {
         out.push(
             Spec::new(
                 GROUP,
                 format!("corn, alpha {alpha}: the log-spiral's force magnitude lies {side} the characteristics' (the thesis: under below 77 deg, over above), in % of theirs"),
                 "Sec. 5.2",
-                Thesis::Value(0.0),
-                check,
+                expect,
                 "%",
             )
             .tolerance_of("the thesis's side")
@@ -313,8 +309,7 @@ pub fn claims() -> Vec<Claim> {
                 GROUP,
                 format!("App. G's analytical bucket energy of 100 J: the {what} part"),
                 "App. G, Table 6.1",
-                Thesis::Value(thesis),
-                Check::Relative(0.02),
+                Expect::Relative(thesis, 0.02),
                 "J",
             )
             .tolerance_of("the thesis does not give the teeth's Kr (Coulomb's Kp/2 here)")
