@@ -175,13 +175,13 @@ fn the_rebuild_schedule_does_not_depend_on_how_the_steps_are_split() {
 
 #[test]
 fn a_corrupt_checkpoint_is_an_error_not_a_panic() {
-    let err = checkpoint::from_bytes(b"GRNCKPT4garbage")
+    let err = checkpoint::from_bytes(b"GRNCKPT5garbage")
         .unwrap_err()
         .to_string();
     assert!(err.contains("corrupt checkpoint"), "{err}");
-    // Checkpoints of the formats before the ledger's `removed` term, before the slots' owners
-    // and before the checksum.
-    for format in [1, 2, 3] {
+    // Checkpoints of the formats before the ledger's `removed` term, before the slots' owners,
+    // before the checksum and before the bonds.
+    for format in [1, 2, 3, 4] {
         let err = checkpoint::from_bytes(format!("GRNCKPT{format}garbage").as_bytes())
             .unwrap_err()
             .to_string();

@@ -3,6 +3,7 @@
 //! `cargo nextest run --release -p granular-tests -E 'test(/^cli_resume::/)'`.
 
 mod bad_input;
+mod bonds;
 mod calibration_lab;
 mod cli_analysis;
 mod cli_check;

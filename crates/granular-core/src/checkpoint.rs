@@ -9,7 +9,7 @@ use std::path::Path;
 
 /// Format tag written before the state (2: the energy ledger's `removed` term and the bodies'
 /// `next_id`; 3: each pair and wall slot's owner pebble; 4: a CRC-32 of the state after it).
-const MAGIC: &[u8; 8] = b"GRNCKPT4";
+const MAGIC: &[u8; 8] = b"GRNCKPT5";
 
 /// Bytes of the checksum that ends a checkpoint.
 const CHECKSUM_LEN: usize = 4;
@@ -65,12 +65,12 @@ pub fn to_bytes(state: &State) -> Result<Vec<u8>> {
 
 /// Deserializes a state.
 pub fn from_bytes(bytes: &[u8]) -> Result<State> {
-    for old in [b"GRNCKPT1", b"GRNCKPT2", b"GRNCKPT3"] {
+    for old in [b"GRNCKPT1", b"GRNCKPT2", b"GRNCKPT3", b"GRNCKPT4"] {
         if bytes.starts_with(old) {
             return Err(GranularError::Io {
                 path: "<checkpoint>".into(),
                 message: format!(
-                    "a checkpoint of format {} (an older granular); this version reads format 4: rerun the scenario",
+                    "a checkpoint of format {} (an older granular); this version reads format 5: rerun the scenario",
                     old[7] as char
                 ),
             });

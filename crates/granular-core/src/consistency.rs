@@ -153,6 +153,19 @@ impl State {
         finite_vec("pebbles.offset", &p.offset)?;
         positive("pebbles.radius", &p.radius)?;
 
+        // Bonds: between two existing pebbles, i < j, finite forces.
+        for (k, bond) in self.contacts.bonds.bonds.iter().enumerate() {
+            index_below("bonds.j", k, bond.j, m)?;
+            if bond.i >= bond.j {
+                return Err(format!(
+                    "bonds[{k}]: pebble i = {} not below j = {}",
+                    bond.i, bond.j
+                ));
+            }
+            let f = &bond.force;
+            finite(&format!("bonds[{k}].force"), [f.normal, f.shear, f.moment])?;
+        }
+
         // Walls: elements and parts refer to existing bodies, parts, materials and neighbours.
         let w = &self.walls;
         for (k, part) in w.parts.iter().enumerate() {

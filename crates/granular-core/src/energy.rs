@@ -5,6 +5,7 @@
 //! and `damping` are energies dissipated (>= 0 in the sum); `strain` and `kinetic` are the
 //! current stored energies. The balance is
 //! `boundary + applied + initial = body + strain + kinetic + friction + damping + removed`
+//! `+ bond_breakage`
 //! (`applied`: the work of external loads put on the bodies, zero unless some are; `removed`:
 //! the kinetic and strain energy carried away by bodies taken out of the run, as the rig's
 //! constant-depth mode does), and
@@ -44,9 +45,16 @@ pub struct EnergyLedger {
     pub damping_local: Real,
     /// Energy dissipated by viscous damping (contact dashpots and body viscous damping).
     pub damping_viscous: Real,
-    /// Kinetic energy of removed bodies and strain energy of their contacts at removal.
+    /// Kinetic energy of removed bodies and strain energy of their contacts and bonds at
+    /// removal.
     #[serde(default)]
     pub removed: Real,
+    /// Current strain energy in the bonds (normal, shear and bending springs).
+    #[serde(default)]
+    pub strain_bond: Real,
+    /// Strain energy set free by bonds that broke.
+    #[serde(default)]
+    pub bond_breakage: Real,
     /// Strain + kinetic energy when tracking started.
     pub initial: Real,
     /// Whether `initial` has been set.
@@ -58,9 +66,9 @@ impl EnergyLedger {
     pub fn boundary_total(&self) -> Real {
         self.boundary.iter().map(|b| b[0] + b[1]).sum()
     }
-    /// Current strain energy.
+    /// Current strain energy (contacts and bonds).
     pub fn strain(&self) -> Real {
-        self.strain_normal + self.strain_shear
+        self.strain_normal + self.strain_shear + self.strain_bond
     }
     /// Current kinetic energy.
     pub fn kinetic(&self) -> Real {
@@ -74,7 +82,8 @@ impl EnergyLedger {
     pub fn damping(&self) -> Real {
         self.damping_local + self.damping_viscous
     }
-    /// boundary + applied + initial - (body + strain + kinetic + friction + damping + removed).
+    /// boundary + applied + initial - (body + strain + kinetic + friction + damping + removed
+    /// + bond_breakage).
     pub fn residual(&self) -> Real {
         self.boundary_total() + self.applied + self.initial
             - (self.body
@@ -82,7 +91,8 @@ impl EnergyLedger {
                 + self.kinetic()
                 + self.friction()
                 + self.damping()
-                + self.removed)
+                + self.removed
+                + self.bond_breakage)
     }
     /// The largest magnitude among the terms, a scale for the residual.
     pub fn scale(&self) -> Real {
@@ -96,6 +106,7 @@ impl EnergyLedger {
             self.friction(),
             self.damping(),
             self.removed,
+            self.bond_breakage,
         ]
         .into_iter()
         .fold(0.0, Real::max)

@@ -1,7 +1,7 @@
 //! # granular-core
 //!
 //! A 2D discrete element method engine in the manner of Itasca's PFC2D: rigid disks and clumps
-//! with soft contacts, one-sided wall segments and arcs grouped into tools, linear and
+//! with soft contacts and bonds, one-sided wall segments and arcs grouped into tools, linear and
 //! Hertz-Mindlin laws with Coulomb slip, dashpots and rolling resistance, PFC's local damping and
 //! leapfrog, an energy ledger and PFC's measurements. Results are bitwise identical for any
 //! number of threads, and a checkpoint continues bitwise as an uninterrupted run.
@@ -32,6 +32,7 @@
 
 pub mod backend;
 pub mod body;
+pub mod bond;
 pub mod broad_phase;
 pub mod checkpoint;
 pub mod consistency;
@@ -59,6 +60,7 @@ pub mod prelude {
     #[cfg(feature = "gpu")]
     pub use crate::backend::{GpuBackend, GpuOptions, GpuPrecision};
     pub use crate::body::{ClumpTemplate, MassModel};
+    pub use crate::bond::{BondSelection, BondSpec, BreakMode, Strength};
     pub use crate::contact::{LawKind, Material, MaterialTable, PairOverride};
     pub use crate::error::{GranularError, Result};
     pub use crate::math::{Real, Vec2};

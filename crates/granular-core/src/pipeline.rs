@@ -1,9 +1,10 @@
 //! The CPU pipeline: stateless apart from scratch memory; `step` takes the state it advances.
 //!
-//! One step: (rebuild the neighbour list if needed) -> one sweep over chunks of bodies: forces
+//! One step: (rebuild the neighbour list if needed) -> the bonds (`bond::stage`) -> one sweep over chunks of bodies: forces
 //! into the contact slots of the chunk's rows, then its bodies: gather per pebble, sum, damp,
 //! leapfrog, move the pebbles (`sweep`) -> walls: loads, motion, boundary work -> energy ledger.
 
+use crate::bond::stage::{bond_stage, BondLoads};
 use crate::broad_phase;
 use crate::error::{GranularError, Result};
 use crate::integrate::{coupled_critical_time_step, critical_time_step, wall_stage};
@@ -20,6 +21,8 @@ pub struct CpuPipeline {
     pub(crate) scalar_kernel: bool,
     /// The neighbour-list rebuild's memory.
     rebuild: broad_phase::RebuildScratch,
+    /// The bonds' loads of the step being taken.
+    bond_loads: BondLoads,
     /// Wall-clock seconds spent per stage since creation.
     pub stage_times: StageTimes,
 }
@@ -195,6 +198,14 @@ impl CpuPipeline {
         } else {
             None
         };
+        bond_stage(
+            &mut state.contacts.bonds,
+            &state.particles,
+            dt,
+            state.time,
+            &mut self.bond_loads,
+        );
+        let bonds = &self.bond_loads;
         let sweep = SweepParams {
             materials: &state.materials,
             walls: &state.walls,
@@ -205,6 +216,8 @@ impl CpuPipeline {
             batched: !self.scalar_kernel,
             applied_loads,
             centred_pebbles,
+            bond_force: &bonds.force,
+            bond_torque: &bonds.torque,
         };
         let swept = forces_and_bodies(
             &mut state.particles,
@@ -237,9 +250,11 @@ impl CpuPipeline {
             let c = swept.contacts;
             let e = &mut state.energy;
             if let Some(k0) = kinetic_before {
-                e.initial = c.strain_normal + c.strain_shear + k0;
+                e.initial = c.strain_normal + c.strain_shear + bonds.strain.total() + k0;
                 e.started = true;
             }
+            e.strain_bond = bonds.strain.total();
+            e.bond_breakage += bonds.released;
             if e.boundary.len() != wall_work.len() {
                 e.boundary.resize(wall_work.len(), [0.0; 2]);
             }
@@ -257,6 +272,10 @@ impl CpuPipeline {
             e.applied += body_energy.applied_work;
             e.kinetic_translation = body_energy.kinetic_translation;
             e.kinetic_rotation = body_energy.kinetic_rotation;
+        }
+        if bonds.contact_bond_broke {
+            // The broken contact bonds' pairs return to the contact list.
+            state.contacts.stale = true;
         }
         lap(&mut times.bookkeeping);
         state.contacts.dt_previous = dt;

@@ -2,7 +2,7 @@
 //! above the immersed depth (thesis Sec. 5.3, after Osman 1964). The sets are compacted in place
 //! with the survivors in their order (so a run stays bitwise reproducible), the neighbour list is
 //! remapped with its history, and what the removed bodies carry away - their kinetic energy and
-//! the strain energy of their contacts - is booked as [`EnergyLedger::removed`], so the ledger
+//! the strain energy of their contacts and bonds - is booked as [`EnergyLedger::removed`], so the ledger
 //! still closes. Work their contacts still owed from the last step is settled first, as the next
 //! step would have settled it.
 //!
@@ -81,10 +81,12 @@ impl State {
             e.damping_viscous += c.damping;
             e.strain_normal -= c.strain_normal;
             e.strain_shear -= c.strain_shear;
+            let bonds = self.contacts.bonds.strain_of(&leaving);
+            e.strain_bond -= bonds;
             e.kinetic_translation -= kinetic_translation;
             e.kinetic_rotation -= kinetic_rotation;
             report.energy =
-                kinetic_translation + kinetic_rotation + c.strain_normal + c.strain_shear;
+                kinetic_translation + kinetic_rotation + c.strain_normal + c.strain_shear + bonds;
             e.removed += report.energy;
         }
         self.compact(remove, &leaving);
@@ -127,6 +129,7 @@ impl State {
         let survivors = p.len();
 
         let c = &mut self.contacts;
+        c.bonds.retain_pebbles(&keep_pebble, &new_pebble);
         let built = c.pairs.start.len() == np + 1 && c.walls.start.len() == np + 1;
         if !built {
             c.stale = true;

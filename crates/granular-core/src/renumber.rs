@@ -127,6 +127,7 @@ impl State {
         for body in &mut p.body {
             *body = new_body[*body as usize];
         }
+        self.contacts.bonds.renumber(&new_pebble);
 
         // The lists hold rows for the pebbles that existed at the last step (fewer where grains
         // were added since): their slots are remapped; the pebbles added since have none yet.

@@ -207,6 +207,22 @@ impl State {
                 }
             }
         }
+        // The bonds (only where there are or were some: the hashes of runs without bonds are
+        // those recorded before bonds existed).
+        let bonds = &self.contacts.bonds;
+        if !bonds.bonds.is_empty() || !bonds.breaks.is_empty() {
+            for b in &bonds.bonds {
+                h.update(&b.i.to_le_bytes());
+                h.update(&b.j.to_le_bytes());
+                for v in [b.force.normal, b.force.shear, b.force.moment] {
+                    h.update(&v.to_bits().to_le_bytes());
+                }
+            }
+            h.update(&(bonds.breaks.len() as u64).to_le_bytes());
+            for v in [self.energy.strain_bond, self.energy.bond_breakage] {
+                h.update(&v.to_bits().to_le_bytes());
+            }
+        }
         let e = &self.energy;
         for part in &e.boundary {
             h.update(&(part[0].to_bits()).to_le_bytes());

@@ -53,6 +53,10 @@ pub(crate) struct SweepParams<'a> {
     pub applied_loads: bool,
     /// Whether every pebble sits at its body's centre (offset 0: single disks).
     pub centred_pebbles: bool,
+    /// The bonds' force on each body (empty without bonds).
+    pub bond_force: &'a [Vec2],
+    /// The bonds' moment on each body (empty without bonds).
+    pub bond_torque: &'a [Real],
 }
 
 /// One strip's share of every array the sweep writes.
@@ -204,6 +208,8 @@ pub(crate) fn forces_and_bodies(
         } else {
             &[]
         },
+        bond_force: params.bond_force,
+        bond_torque: params.bond_torque,
         pebble_start,
         lower_start,
         lower_slot,

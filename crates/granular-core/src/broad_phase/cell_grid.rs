@@ -132,7 +132,8 @@ pub fn rebuild(store: &mut ContactStore, pebbles: &PebbleSet, walls: &WallSet) {
 /// Rebuilds the neighbour lists, carrying the contact histories over, in `scratch`'s memory.
 ///
 /// Two parallel passes over pieces of pebbles: the first finds each pebble's partners (j > i,
-/// another body, within the radii and the skin, or still owing last step's work) and wall
+/// another body, within the radii and the skin, or still owing last step's work; not a
+/// contact-bonded pair) and wall
 /// elements; after the row starts are known, the second writes each piece's slots into its
 /// part of the new list, with the histories of the old one (a merge of the old and the new row,
 /// both ascending).
@@ -214,6 +215,9 @@ pub fn rebuild_with(
     let old_pairs = &store.pairs;
     let old_walls = &store.walls;
     let carry_deferred = !old_pairs.deferred.is_empty();
+    // The pairs of the contact bonds: their bond is their contact while it holds (the work a
+    // contact owed from its last step is not settled: a bond is installed between stages).
+    let bonded = store.bonds.contact_bonded_pairs();
     // Pebble i's rows in the old lists (none for a pebble they did not have).
     let old_pair_row = |i: usize| {
         if i + 1 < old_pairs.start.len() {
@@ -283,6 +287,9 @@ pub fn rebuild_with(
             }
             candidates.sort_unstable();
             candidates.dedup();
+            if !bonded.is_empty() {
+                candidates.retain(|&j| bonded.binary_search(&(i as u32, j)).is_err());
+            }
             pair_counts.push(candidates.len() as u32);
             partners.extend_from_slice(candidates);
 

@@ -4,6 +4,7 @@
 //! (bitwise reproducible for any thread count and any rebuild schedule).
 
 use super::response::{ContactHistory, DeferredWork};
+use crate::bond::BondSet;
 use crate::math::{Real, Vec2};
 use serde::{Deserialize, Serialize};
 
@@ -100,6 +101,8 @@ pub struct ContactStore {
     pub dt_previous: Real,
     /// Largest pebble displacement since the list was built, as of the last step [m].
     pub max_displacement: Real,
+    /// The bonds (a contact-bonded pair is kept out of the pair list while its bond holds).
+    pub bonds: BondSet,
 }
 
 impl PairList {

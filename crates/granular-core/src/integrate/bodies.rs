@@ -105,6 +105,10 @@ pub(crate) struct BodyStage<'a> {
     pub applied_force: &'a [Vec2],
     /// Applied moments (see `applied_force`).
     pub applied_torque: &'a [Real],
+    /// The bonds' force on each body (empty without bonds; added to the contact force).
+    pub bond_force: &'a [Vec2],
+    /// The bonds' moment on each body about its centre of mass (see `bond_force`).
+    pub bond_torque: &'a [Real],
     /// First pebble of each body (len = bodies + 1).
     pub pebble_start: &'a [u32],
     /// Lower incidence of the pair list.
@@ -262,7 +266,9 @@ fn integrate_chunk<const SINGLE: bool, const E: bool>(
     let inertia = &sh.inertia[bodies.clone()];
     let fixed = &sh.fixed[bodies.clone()];
     let applied_force = sh.applied_force.get(bodies.clone()).unwrap_or(&[]);
-    let applied_torque = sh.applied_torque.get(bodies).unwrap_or(&[]);
+    let applied_torque = sh.applied_torque.get(bodies.clone()).unwrap_or(&[]);
+    let bond_force = sh.bond_force.get(bodies.clone()).unwrap_or(&[]);
+    let bond_torque = sh.bond_torque.get(bodies).unwrap_or(&[]);
     let first_pebble = start[first_body] as usize;
     let n_local = if SINGLE { n } else { pp.len() };
     let pebbles_of_chunk = first_pebble..first_pebble + n_local;
@@ -323,6 +329,11 @@ fn integrate_chunk<const SINGLE: bool, const E: bool>(
             } else {
                 cross(pebble_pos[local] - pos[k], fq) + tq
             };
+        }
+        // The bonds' loads only where there are bonds (adding +0.0 would turn a -0.0 sum).
+        if let (Some(&fb), Some(&tb)) = (bond_force.get(k), bond_torque.get(k)) {
+            f_contact += fb;
+            t_contact += tb;
         }
         force[k] = f_contact;
         torque[k] = t_contact;

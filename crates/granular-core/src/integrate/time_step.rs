@@ -6,6 +6,7 @@
 //! further ([`dashpot_factor`]).
 
 use crate::body::Particles;
+use crate::bond::{section, BondModel};
 use crate::contact::ContactStore;
 use crate::contact::{ContactGeometry, MaterialTable};
 use crate::math::{cross, perp, Real, Vec2};
@@ -19,11 +20,11 @@ struct Stiffness {
     krot: Real,
 }
 
-fn add(s: &mut Stiffness, kn: Real, ks: Real, n: Vec2, arm: Vec2) {
+fn add(s: &mut Stiffness, kn: Real, ks: Real, kr: Real, n: Vec2, arm: Vec2) {
     s.kx += (kn - ks) * n.x * n.x + ks;
     s.ky += (kn - ks) * n.y * n.y + ks;
     let t = perp(n);
-    s.krot += kn * cross(arm, n).powi(2) + ks * cross(arm, t).powi(2);
+    s.krot += kn * cross(arm, n).powi(2) + ks * cross(arm, t).powi(2) + kr;
 }
 
 /// Stiffness of a single contact of a disk of radius r with a partner of the given pair
@@ -90,6 +91,8 @@ struct BodyContact {
     n: Vec2,
     arm: Vec2,
     partner_is_body: bool,
+    /// A rotational spring of its own (a parallel bond's bending stiffness kn_b I) [N m / rad].
+    kr: Real,
 }
 
 /// Calls `visit` for both bodies of every touching pair slot and for the body of every touching
@@ -131,6 +134,7 @@ fn for_each_contact(
                     n,
                     arm: point - bodies.pos[b],
                     partner_is_body: true,
+                    kr: 0.0,
                 });
             }
         }
@@ -155,6 +159,38 @@ fn for_each_contact(
                 n: hit.normal,
                 arm: point - bodies.pos[bi],
                 partner_is_body: false,
+                kr: 0.0,
+            });
+        }
+    }
+    // The bonds, stretched or not: a contact bond's springs are its pair's, a parallel bond's
+    // kn_b A, ks_b A and kn_b I.
+    for bond in &store.bonds.bonds {
+        let (i, j) = (bond.i as usize, bond.j as usize);
+        let d = pebbles.pos[i] - pebbles.pos[j];
+        let dist = d.norm();
+        if dist == 0.0 {
+            continue;
+        }
+        let n = d / dist;
+        let overlap = pebbles.radius[i] + pebbles.radius[j] - dist;
+        let point = pebbles.pos[i] - n * (pebbles.radius[i] - 0.5 * overlap);
+        let (kn, ks, kr) = match &bond.model {
+            BondModel::Contact(p) => (p.kn, p.ks, 0.0),
+            BondModel::Parallel(p) => {
+                let (area, inertia) = section(p.radius, p.thickness);
+                (p.kn * area, p.ks * area, p.kn * inertia)
+            }
+        };
+        for b in [pebbles.body[i] as usize, pebbles.body[j] as usize] {
+            visit(BodyContact {
+                body: b,
+                kn,
+                ks,
+                n,
+                arm: point - bodies.pos[b],
+                partner_is_body: true,
+                kr,
             });
         }
     }
@@ -194,7 +230,7 @@ pub fn critical_time_step(
     let mut k = vec![Stiffness::default(); bodies.len()];
     let mut touching = vec![false; bodies.len()];
     for_each_contact(particles, materials, walls, store, |c| {
-        add(&mut k[c.body], c.kn, c.ks, c.n, c.arm);
+        add(&mut k[c.body], c.kn, c.ks, c.kr, c.n, c.arm);
         touching[c.body] = true;
     });
     let mut dt: Real = Real::INFINITY;
@@ -265,6 +301,7 @@ pub fn coupled_critical_time_step(
             let g = nalgebra::Vector3::new(dir.x, dir.y, cross(c.arm, dir));
             d[c.body] += (weight * k) * g * g.transpose();
         }
+        d[c.body][(2, 2)] += weight * c.kr;
         touching[c.body] = true;
     });
     let mut omega_squared: Real = 0.0;

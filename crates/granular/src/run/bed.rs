@@ -28,7 +28,7 @@ use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 /// The format tag of a bed file (its version in the last two characters).
-pub const BED_MAGIC: &[u8; 8] = b"GRNBED01";
+pub const BED_MAGIC: &[u8; 8] = b"GRNBED02";
 
 /// Where a run's bed is and what it must match; kept in the progress, so that a run resumed
 /// before the bed's stage ended still stores it.

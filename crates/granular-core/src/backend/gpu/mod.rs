@@ -402,6 +402,17 @@ impl Backend for GpuBackend {
     }
 
     fn upload(&mut self, state: &State) -> Result<()> {
+        if !state.contacts.bonds.is_empty() {
+            // No WGSL bond kernel yet: refused, never stepped without its bonds.
+            return Err(GranularError::invalid(
+                "backend",
+                "gpu",
+                format!(
+                    "the cpu backend for a state with bonds ({} bonds; the gpu backend has no bond model yet)",
+                    state.contacts.bonds.len()
+                ),
+            ));
+        }
         let mut base = state.clone();
         CpuPipeline::new().prepare(&mut base)?;
         let r_min = base
