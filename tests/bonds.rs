@@ -44,8 +44,7 @@ fn chain(n: usize, spacing: f64, contact_kn: f64) -> State {
 fn parallel(tensile: f64, cohesion: f64, friction_deg: f64, beta: f64) -> BondSpec {
     BondSpec::Parallel {
         radius_multiplier: 1.0,
-        kn: KN_B,
-        ks: KS_B,
+        stiffness: BondStiffness::PerArea { kn: KN_B, ks: KS_B },
         tensile_strength: Strength::fixed(tensile),
         cohesion: Strength::fixed(cohesion),
         friction_angle: friction_deg.to_radians(),

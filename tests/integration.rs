@@ -6,6 +6,7 @@ mod bad_input;
 mod bonds;
 mod calibration_lab;
 mod cli_analysis;
+mod cli_bonds;
 mod cli_check;
 mod cli_common;
 mod cli_e2e;

@@ -42,6 +42,8 @@ pub struct H5Meta<'a> {
     pub version: u32,
     /// summary.json text.
     pub summary: &'a str,
+    /// The bonds' breaks (scenarios with bonds).
+    pub breaks: Option<&'a [granular_core::bond::BondBreak]>,
     /// Per stage: name, type, start step, end step, start time, end time.
     pub stages: Vec<(String, String, u64, u64, f64, f64)>,
 }
@@ -152,6 +154,34 @@ fn write_h5_to(
         dataset(&g, "wall_contact_element", &fr.wall_contact_element, 1)?;
         dataset(&g, "wall_contact_force", &fr.wall_contact_force, 2)?;
         dataset(&g, "wall_contact_point", &fr.wall_contact_point, 2)?;
+        if meta.breaks.is_some() {
+            dataset(&g, "bond_pebbles", &fr.bond_pebbles, 2)?;
+            dataset(&g, "bond_force", &fr.bond_force, 2)?;
+            dataset(&g, "bond_moment", &fr.bond_moment, 1)?;
+        }
+    }
+    if let Some(breaks) = meta.breaks {
+        // Every break of the run: time, point, mode (0 tension, 1 shear), model (1 parallel,
+        // 0 contact), the stable ids of the two bodies and the energy set free.
+        let g = f.create_group("bond_breaks")?;
+        let time: Vec<f64> = breaks.iter().map(|b| b.time).collect();
+        let position: Vec<f64> = breaks
+            .iter()
+            .flat_map(|b| [b.position.x, b.position.y])
+            .collect();
+        let mode: Vec<u8> = breaks
+            .iter()
+            .map(|b| crate::output::break_code(b.mode))
+            .collect();
+        let parallel: Vec<u8> = breaks.iter().map(|b| u8::from(b.parallel)).collect();
+        let bodies: Vec<u64> = breaks.iter().flat_map(|b| b.bodies).collect();
+        let energy: Vec<f64> = breaks.iter().map(|b| b.energy).collect();
+        dataset(&g, "time", &time, 1)?;
+        dataset(&g, "position", &position, 2)?;
+        dataset(&g, "mode", &mode, 1)?;
+        dataset(&g, "parallel", &parallel, 1)?;
+        dataset(&g, "bodies", &bodies, 2)?;
+        dataset(&g, "energy", &energy, 1)?;
     }
     // HDF5 buffers its writes: without a flush here a full disk surfaces only when the handles
     // are dropped, where the error is lost (a run.h5 that does not read back, exit 0).

@@ -3,6 +3,7 @@
 //! renamed into place, so a killed run leaves only complete files.
 
 use crate::plot::{line_plot, palette, Series};
+use granular_core::bond::{BondBreak, BreakMode};
 use granular_core::checkpoint::write_atomic;
 use granular_core::math::Vec2;
 use granular_core::state::State;
@@ -136,6 +137,74 @@ pub fn write_particles_vtp(path: &Path, f: &Frame) -> Result<(), String> {
     write_file(path, &vtk_bytes(vtk, path)?)
 }
 
+/// frames/bonds_NNNNN.vtp: one line per intact bond between its pebbles' centres, with its
+/// normal force (compression positive), shear force and moment as cell data.
+pub fn write_bonds_vtp(path: &Path, f: &Frame) -> Result<(), String> {
+    use vtkio::model::*;
+    let n = f.bond_moment.len();
+    let mut pts = Vec::with_capacity(6 * n);
+    for k in 0..n {
+        for q in [f.bond_pebbles[2 * k], f.bond_pebbles[2 * k + 1]] {
+            let q = q as usize;
+            pts.extend([f.position[2 * q], f.position[2 * q + 1], 0.0]);
+        }
+    }
+    let lines = VertexNumbers::XML {
+        connectivity: (0..2 * n as u64).collect(),
+        offsets: (1..=n as u64).map(|k| 2 * k).collect(),
+    };
+    let pick = |at: usize| -> Vec<f64> { (0..n).map(|k| f.bond_force[2 * k + at]).collect() };
+    let cells = vec![
+        Attribute::scalars("normal_force", 1).with_data(pick(0)),
+        Attribute::scalars("shear_force", 1).with_data(pick(1)),
+        Attribute::scalars("moment", 1).with_data(f.bond_moment.clone()),
+    ];
+    let vtk = polydata(pts, None, Some(lines), vec![], cells);
+    write_file(path, &vtk_bytes(vtk, path)?)
+}
+
+/// frames/breaks.vtp: one vertex per broken bond at its point, with the time, the mode
+/// (0 tension, 1 shear), the model (1 parallel, 0 contact) and the energy set free.
+pub fn write_breaks_vtp(path: &Path, breaks: &[BondBreak]) -> Result<(), String> {
+    use vtkio::model::*;
+    let n = breaks.len();
+    let pts: Vec<f64> = breaks
+        .iter()
+        .flat_map(|b| [b.position.x, b.position.y, 0.0])
+        .collect();
+    let verts = VertexNumbers::XML {
+        connectivity: (0..n as u64).collect(),
+        offsets: (1..=n as u64).collect(),
+    };
+    let data = vec![
+        Attribute::scalars("time", 1).with_data(breaks.iter().map(|b| b.time).collect::<Vec<_>>()),
+        Attribute::scalars("mode", 1).with_data(
+            breaks
+                .iter()
+                .map(|b| break_code(b.mode))
+                .collect::<Vec<_>>(),
+        ),
+        Attribute::scalars("parallel", 1).with_data(
+            breaks
+                .iter()
+                .map(|b| u8::from(b.parallel))
+                .collect::<Vec<_>>(),
+        ),
+        Attribute::scalars("energy", 1)
+            .with_data(breaks.iter().map(|b| b.energy).collect::<Vec<_>>()),
+    ];
+    let vtk = polydata(pts, Some(verts), None, data, vec![]);
+    write_file(path, &vtk_bytes(vtk, path)?)
+}
+
+/// A break mode's code in the output files: 0 tension, 1 shear.
+pub fn break_code(mode: BreakMode) -> u8 {
+    match mode {
+        BreakMode::Tension => 0,
+        BreakMode::Shear => 1,
+    }
+}
+
 /// frames/walls_NNNNN.vtp: wall elements as poly lines (arcs in 32 pieces), with the wall body
 /// index and element index as cell data.
 pub fn write_walls_vtp(path: &Path, state: &State) -> Result<(), String> {
@@ -200,6 +269,70 @@ pub fn write_pvd(path: &Path, prefix: &str, frames: &[(usize, f64)]) -> Result<(
     }
     s.push_str("  </Collection>\n</VTKFile>\n");
     write_file(path, s.as_bytes())
+}
+
+/// plots/cracks.png: the particles of the last frame (grey), its intact bonds (thin lines) and
+/// every break at its point (red: tension, blue: shear).
+pub fn write_crack_plot(path: &Path, f: &Frame, breaks: &[BondBreak]) -> Result<(), String> {
+    use crate::plot::{scene_plot, Layer};
+    let n = f.radius.len();
+    let at = |q: usize| (f.position[2 * q], f.position[2 * q + 1]);
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
+    for k in 0..n {
+        let ((x, y), r) = (at(k), f.radius[k]);
+        (x0, x1, y0, y1) = (x0.min(x - r), x1.max(x + r), y0.min(y - r), y1.max(y + r));
+    }
+    for b in breaks {
+        (x0, x1) = (x0.min(b.position.x), x1.max(b.position.x));
+        (y0, y1) = (y0.min(b.position.y), y1.max(b.position.y));
+    }
+    let disks = (0..n)
+        .map(|k| (at(k).0, at(k).1, f.radius[k], (200, 200, 200)))
+        .collect();
+    let bonds = f
+        .bond_pebbles
+        .chunks(2)
+        .map(|q| {
+            let (a, b) = (at(q[0] as usize), at(q[1] as usize));
+            (a.0, a.1, b.0, b.1, 1, (90, 90, 90))
+        })
+        .collect();
+    let (tension, shear) = ((200, 30, 30), (30, 60, 200));
+    let points = breaks
+        .iter()
+        .map(|b| {
+            let c = match b.mode {
+                BreakMode::Tension => tension,
+                BreakMode::Shear => shear,
+            };
+            (b.position.x, b.position.y, 3, c)
+        })
+        .collect();
+    let count = |m: BreakMode| breaks.iter().filter(|b| b.mode == m).count();
+    scene_plot(
+        path,
+        &format!(
+            "Bonds intact ({}) and broken, t = {:.4} s",
+            f.bond_moment.len(),
+            f.time
+        ),
+        (x0, x1, y0, y1),
+        &[
+            Layer::Disks(disks),
+            Layer::Segments(bonds),
+            Layer::Points(points),
+        ],
+        &[
+            (format!("tension ({})", count(BreakMode::Tension)), tension),
+            (format!("shear ({})", count(BreakMode::Shear)), shear),
+        ],
+    )
+    .map_err(|e| e.to_string())
 }
 
 /// plots/force_<tool>.png and plots/energy.png.

@@ -427,7 +427,12 @@ fn write_frame_files(sess: &Session, v: &View) -> Result<(), CliError> {
     output::write_particles_vtp(&dir.join(format!("particles_{index:05}.vtp")), f)
         .map_err(CliError::Run)?;
     output::write_walls_vtp(&dir.join(format!("walls_{index:05}.vtp")), v.state)
-        .map_err(CliError::Run)
+        .map_err(CliError::Run)?;
+    if !v.scenario.bonds.is_empty() {
+        output::write_bonds_vtp(&dir.join(format!("bonds_{index:05}.vtp")), f)
+            .map_err(CliError::Run)?;
+    }
+    Ok(())
 }
 
 fn progress_bar(quiet: bool) -> indicatif::ProgressBar {
@@ -467,6 +472,11 @@ fn finish(sess: &Session, run: &mut Run) -> Result<(), CliError> {
         output::write_pvd(&dir.join("particles.pvd"), "particles", &frames)
             .map_err(CliError::Run)?;
         output::write_pvd(&dir.join("walls.pvd"), "walls", &frames).map_err(CliError::Run)?;
+        if !s.bonds.is_empty() {
+            output::write_pvd(&dir.join("bonds.pvd"), "bonds", &frames).map_err(CliError::Run)?;
+            output::write_breaks_vtp(&dir.join("breaks.vtp"), &state.contacts.bonds.breaks)
+                .map_err(CliError::Run)?;
+        }
     }
     // A build without the writer refused a scenario asking for run.h5 before it ran.
     #[cfg(feature = "hdf5")]
@@ -476,6 +486,7 @@ fn finish(sess: &Session, run: &mut Run) -> Result<(), CliError> {
             scenario: run.text(),
             version: s.input.version,
             summary: &summary,
+            breaks: (!s.bonds.is_empty()).then_some(&state.contacts.bonds.breaks[..]),
             stages: p
                 .stages
                 .iter()
@@ -509,6 +520,15 @@ fn finish(sess: &Session, run: &mut Run) -> Result<(), CliError> {
             &granular::series::tools(s),
         )
         .map_err(CliError::Run)?;
+        if !s.bonds.is_empty() {
+            let path = sess.dir.join("plots").join("cracks.png");
+            let frame = p.frames.last().cloned().unwrap_or_else(|| {
+                granular::frame::frame_of(state, 0, p.stage.min(s.stages.len() - 1))
+            });
+            output::write_crack_plot(&path, &frame, &state.contacts.bonds.breaks)
+                .map_err(CliError::Run)?;
+            plots.push(path.display().to_string());
+        }
     }
     let analysis = crate::analyse::write_all(
         &sess.dir,

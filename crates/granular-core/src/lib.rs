@@ -60,7 +60,7 @@ pub mod prelude {
     #[cfg(feature = "gpu")]
     pub use crate::backend::{GpuBackend, GpuOptions, GpuPrecision};
     pub use crate::body::{ClumpTemplate, MassModel};
-    pub use crate::bond::{BondSelection, BondSpec, BreakMode, Strength};
+    pub use crate::bond::{BondSelection, BondSpec, BondStiffness, BreakMode, Strength};
     pub use crate::contact::{LawKind, Material, MaterialTable, PairOverride};
     pub use crate::error::{GranularError, Result};
     pub use crate::math::{Real, Vec2};

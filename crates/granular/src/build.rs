@@ -24,6 +24,65 @@ fn v2(p: [f64; 2]) -> Vec2 {
     Vec2::new(p[0], p[1])
 }
 
+/// The engine's bond of a `[[bonds]]` kind (validated), its strengths scattering by
+/// `strength_scatter` of their means.
+pub fn bond_spec(b: &scenario::BondSection) -> BondSpec {
+    let scatter = b.strength_scatter.unwrap_or(0.0);
+    let strength = |mean: Option<f64>| {
+        let mean = mean.expect("validated");
+        Strength {
+            mean,
+            std_dev: scatter * mean,
+        }
+    };
+    match b.model {
+        scenario::BondModelName::Contact => BondSpec::Contact {
+            normal_strength: strength(b.normal_strength),
+            shear_strength: strength(b.shear_strength),
+        },
+        scenario::BondModelName::Parallel => BondSpec::Parallel {
+            radius_multiplier: b.radius_multiplier.unwrap_or(1.0),
+            stiffness: match (b.kn, b.modulus) {
+                (Some(kn), _) => BondStiffness::PerArea {
+                    kn,
+                    ks: b.ks.expect("validated"),
+                },
+                (None, modulus) => BondStiffness::Modulus {
+                    modulus: modulus.expect("validated"),
+                    stiffness_ratio: b.stiffness_ratio.expect("validated"),
+                },
+            },
+            tensile_strength: strength(b.tensile_strength),
+            cohesion: strength(b.cohesion),
+            friction_angle: b.friction_angle.unwrap_or(0.0).to_radians(),
+            moment_contribution: b.moment_contribution.unwrap_or(1.0),
+        },
+    }
+}
+
+/// What a stage's `install_bonds` entry bonds: the kind's materials, the gap and the region.
+pub fn bond_selection(
+    s: &Scenario,
+    install: &scenario::InstallBondsSpec,
+    state: &State,
+) -> granular_core::error::Result<(BondSpec, BondSelection)> {
+    let b = s
+        .bonds
+        .iter()
+        .find(|b| b.name == install.bond)
+        .expect("validated");
+    let materials = [
+        state.materials.id(&b.materials[0])?,
+        state.materials.id(&b.materials[1])?,
+    ];
+    let selection = BondSelection {
+        materials: Some(materials),
+        gap: install.gap,
+        region: install.region.map(|[lo, hi]| [v2(lo), v2(hi)]),
+    };
+    Ok((bond_spec(b), selection))
+}
+
 /// The engine's size distribution.
 pub fn distribution(s: &SizeSpec) -> SizeDistribution {
     match s.distribution {

@@ -45,6 +45,13 @@ pub struct Frame {
     pub wall_contact_force: Vec<f64>,
     /// Contact points [m] (x, y interleaved).
     pub wall_contact_point: Vec<f64>,
+    /// Bonded pebble pairs (i, j interleaved).
+    pub bond_pebbles: Vec<u32>,
+    /// The bonds' normal force on i (compression positive) and shear force on i along
+    /// t = perp(n), n from j to i [N] (interleaved).
+    pub bond_force: Vec<f64>,
+    /// The bonds' moment on i [N m].
+    pub bond_moment: Vec<f64>,
 }
 
 /// Takes a frame off a state.
@@ -68,6 +75,11 @@ pub fn frame_of(state: &State, index: usize, stage: usize) -> Frame {
         f.body.push(p.body[k]);
         f.body_id.push(b.id[p.body[k] as usize]);
         f.material.push(p.material[k]);
+    }
+    for bond in &c.bonds.bonds {
+        f.bond_pebbles.extend([bond.i, bond.j]);
+        f.bond_force.extend([bond.force.normal, bond.force.shear]);
+        f.bond_moment.push(bond.force.moment);
     }
     // Before the first step the neighbour lists are not built yet: no contacts.
     let built = c.pairs.start.len() == p.len() + 1 && c.walls.start.len() == p.len() + 1;

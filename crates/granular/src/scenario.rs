@@ -15,17 +15,19 @@ use granular_core::contact::LawKind;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
+mod bonds;
 mod locate;
 pub mod names;
 mod overrides;
 mod tools;
 mod validate;
 
+pub use bonds::*;
 pub use locate::*;
 pub use names::{
-    ArmName, Axis, BackendName, DistributionName, Dof, ElementType, FillMethod, MassModelName,
-    Named, PrecisionName, Recorded, StageType, TimeStepEstimate, TransducerMethodName,
-    VerticalStressName,
+    ArmName, Axis, BackendName, BondModelName, DistributionName, Dof, ElementType, FillMethod,
+    MassModelName, Named, PrecisionName, Recorded, StageType, TimeStepEstimate,
+    TransducerMethodName, VerticalStressName,
 };
 pub use overrides::*;
 pub use tools::*;
@@ -51,6 +53,9 @@ pub struct Scenario {
     /// Clump templates.
     #[serde(default)]
     pub clumps: Vec<ClumpSpec>,
+    /// Bond kinds per material pair, installed by stages (`[[stages.install_bonds]]`).
+    #[serde(default)]
+    pub bonds: Vec<BondSection>,
     /// Particle generation requests, in order.
     #[serde(default)]
     pub particles: Vec<ParticleSpec>,
@@ -763,6 +768,10 @@ pub struct StageSpec {
     /// stages: a sample packed with a low friction, then given its own).
     #[serde(default)]
     pub materials: Vec<StageMaterialSpec>,
+    /// Bonds installed at the start of the stage (after its material changes), as PFC users
+    /// bond a sample once it has settled.
+    #[serde(default)]
+    pub install_bonds: Vec<InstallBondsSpec>,
 }
 
 /// `[[stages.materials]]`: a material's friction changed from the stage start on.

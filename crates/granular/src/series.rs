@@ -6,6 +6,7 @@ use crate::build;
 use crate::run::RemovalLog;
 use crate::scenario::{ArmName, Recorded, Scenario};
 use granular_core::backend::tool_loads_of;
+use granular_core::bond::BreakMode;
 use granular_core::measure::{
     average_stress, coordination_number, porosity, unbalanced_force_ratios,
 };
@@ -73,6 +74,9 @@ pub fn columns(s: &Scenario, state: &State) -> Vec<String> {
         c.push("removed.bodies".into());
         c.push("removed.mass".into());
     }
+    if !s.bonds.is_empty() {
+        c.extend(BOND_COLUMNS.iter().map(|x| x.to_string()));
+    }
     for m in &s.measurements {
         for r in &m.record {
             match r {
@@ -87,6 +91,16 @@ pub fn columns(s: &Scenario, state: &State) -> Vec<String> {
     }
     c
 }
+
+/// The bonds' columns (scenarios with `[[bonds]]`): their stored and set-free energy, the
+/// intact bonds, the breaks by mode.
+pub const BOND_COLUMNS: [&str; 5] = [
+    "energy.strain_bond",
+    "energy.bond_breakage",
+    "bonds.intact",
+    "bonds.broken_tension",
+    "bonds.broken_shear",
+];
 
 /// The energy ledger's columns (`energy.TERM`).
 pub const ENERGY_TERMS: [&str; 10] = [
@@ -153,6 +167,16 @@ pub fn row(s: &Scenario, state: &State, stage: usize, removed: &RemovalLog) -> V
     r.extend(energy_values(state));
     if s.constant_depth.is_some() {
         r.extend([removed.bodies as f64, removed.mass]);
+    }
+    if !s.bonds.is_empty() {
+        let b = &state.contacts.bonds;
+        r.extend([
+            state.energy.strain_bond,
+            state.energy.bond_breakage,
+            b.len() as f64,
+            b.broken(BreakMode::Tension) as f64,
+            b.broken(BreakMode::Shear) as f64,
+        ]);
     }
     for m in &s.measurements {
         let region = build::region(m);

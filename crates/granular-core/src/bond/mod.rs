@@ -18,4 +18,4 @@ pub use law::{
     BondKinematics, BondModel, BondResponse, BondStrain, BreakMode, ContactBondParams,
     ParallelBondParams,
 };
-pub use set::{Bond, BondBreak, BondSelection, BondSet, BondSpec, Strength};
+pub use set::{Bond, BondBreak, BondSelection, BondSet, BondSpec, BondStiffness, Strength};

@@ -210,10 +210,8 @@ pub enum BondSpec {
     Parallel {
         /// lambda: Rb = lambda min(Ri, Rj).
         radius_multiplier: Real,
-        /// Normal stiffness per area [Pa/m].
-        kn: Real,
-        /// Shear stiffness per area [Pa/m].
-        ks: Real,
+        /// Its stiffness.
+        stiffness: BondStiffness,
         /// Tensile strength sigma_c [Pa].
         tensile_strength: Strength,
         /// Cohesion c_b [Pa].
@@ -225,18 +223,42 @@ pub enum BondSpec {
     },
 }
 
-impl BondSpec {
-    /// A parallel bond's stiffnesses from a modulus: kn_b = E_b / (Ri + Rj) for equal disks of
-    /// radius `radius`, ks_b = kn_b / kappa.
-    pub fn parallel_stiffness_from_modulus(
+/// A parallel bond's stiffness: per area, or from a modulus as PFC's `pb_deformability`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum BondStiffness {
+    /// kn_b and ks_b [Pa/m].
+    PerArea {
+        /// Normal stiffness per area.
+        kn: Real,
+        /// Shear stiffness per area.
+        ks: Real,
+    },
+    /// kn_b = E_b / (Ri + Rj), ks_b = kn_b / kappa.
+    Modulus {
+        /// The bond's modulus E_b [Pa].
         modulus: Real,
+        /// kappa = kn_b / ks_b.
         stiffness_ratio: Real,
-        radius: Real,
-    ) -> (Real, Real) {
-        let kn = modulus / (2.0 * radius);
-        (kn, kn / stiffness_ratio)
-    }
+    },
+}
 
+impl BondStiffness {
+    /// (kn_b, ks_b) of a bond between disks of radii ri and rj [Pa/m].
+    pub fn of(&self, ri: Real, rj: Real) -> (Real, Real) {
+        match *self {
+            BondStiffness::PerArea { kn, ks } => (kn, ks),
+            BondStiffness::Modulus {
+                modulus,
+                stiffness_ratio,
+            } => {
+                let kn = modulus / (ri + rj);
+                (kn, kn / stiffness_ratio)
+            }
+        }
+    }
+}
+
+impl BondSpec {
     /// Checks the parameters.
     pub fn validate(&self) -> Result<()> {
         match self {
@@ -249,16 +271,26 @@ impl BondSpec {
             }
             BondSpec::Parallel {
                 radius_multiplier,
-                kn,
-                ks,
+                stiffness,
                 tensile_strength,
                 cohesion,
                 friction_angle,
                 moment_contribution,
             } => {
                 check_positive("radius_multiplier", *radius_multiplier)?;
-                check_positive("kn", *kn)?;
-                check_non_negative("ks", *ks)?;
+                match *stiffness {
+                    BondStiffness::PerArea { kn, ks } => {
+                        check_positive("kn", kn)?;
+                        check_non_negative("ks", ks)?;
+                    }
+                    BondStiffness::Modulus {
+                        modulus,
+                        stiffness_ratio,
+                    } => {
+                        check_positive("modulus", modulus)?;
+                        check_positive("stiffness_ratio", stiffness_ratio)?;
+                    }
+                }
                 tensile_strength.check("tensile_strength")?;
                 cohesion.check("cohesion")?;
                 check_finite("friction_angle", *friction_angle)?;
@@ -395,21 +427,23 @@ impl State {
                 }
                 BondSpec::Parallel {
                     radius_multiplier,
-                    kn,
-                    ks,
+                    stiffness,
                     tensile_strength,
                     cohesion,
                     friction_angle,
                     moment_contribution,
-                } => BondModel::Parallel(ParallelBondParams {
-                    kn: *kn,
-                    ks: *ks,
-                    radius: radius_multiplier * p.radius[iu].min(p.radius[ju]),
-                    thickness,
-                    tensile_strength: tensile_strength.draw(&mut rng),
-                    cohesion: cohesion.draw(&mut rng),
-                    friction_angle: *friction_angle,
-                    moment_contribution: *moment_contribution,
+                } => BondModel::Parallel({
+                    let (kn, ks) = stiffness.of(p.radius[iu], p.radius[ju]);
+                    ParallelBondParams {
+                        kn,
+                        ks,
+                        radius: radius_multiplier * p.radius[iu].min(p.radius[ju]),
+                        thickness,
+                        tensile_strength: tensile_strength.draw(&mut rng),
+                        cohesion: cohesion.draw(&mut rng),
+                        friction_angle: *friction_angle,
+                        moment_contribution: *moment_contribution,
+                    }
                 }),
             };
             let mut force = BondForce::default();

@@ -13,7 +13,7 @@ use std::path::Path;
 /// The checkpoint's name in a run directory.
 pub const CHECKPOINT_FILE: &str = "checkpoint.bin";
 
-const RUN_MAGIC: &[u8; 8] = b"GRNRUN05";
+const RUN_MAGIC: &[u8; 8] = b"GRNRUN06";
 
 /// A tagged file of a run's: `magic`, the header's length and bytes, the engine's checkpoint of
 /// the state, and a CRC-32 of everything after the tag (the header is covered too, the state
@@ -72,6 +72,12 @@ pub fn read_checkpoint(dir: &Path) -> Result<(Progress, State), Error> {
     if bytes.starts_with(b"GRNRUN04") {
         return Err(Error::Input(format!(
             "{}: a checkpoint of an older granular (format GRNRUN04, before stored beds): rerun the scenario with --force",
+            path.display()
+        )));
+    }
+    if bytes.starts_with(b"GRNRUN05") {
+        return Err(Error::Input(format!(
+            "{}: a checkpoint of an older granular (format GRNRUN05, before bonds): rerun the scenario with --force",
             path.display()
         )));
     }

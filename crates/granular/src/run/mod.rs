@@ -19,7 +19,8 @@ pub use checkpoint::{read_checkpoint, write_checkpoint, CHECKPOINT_FILE};
 pub use loads::{apply_side_friction, remove_excess};
 pub use progress::{text_hash, Progress, RemovalLog, StageLog};
 pub use stages::{
-    apply_stage_materials, apply_stage_motions, place_blades, stage_len, stage_state, StageState,
+    apply_stage_materials, apply_stage_motions, install_stage_bonds, place_blades, stage_len,
+    stage_state, StageState,
 };
 
 use crate::build::build_state;
@@ -456,6 +457,7 @@ fn drive(
             apply_stage_motions(s, p.stage, state)?;
             apply_stage_materials(s, p.stage, state)?;
             let placed = place_blades(s, p.stage, state)?;
+            let bonded = install_stage_bonds(s, p.stage, state)?;
             let struck_off = match s.stages[p.stage].strike_off {
                 Some(level) => {
                     let strike = rig::constant_depth::ConstantDepth {
@@ -481,6 +483,7 @@ fn drive(
                 converged: None,
                 struck_off,
                 placed,
+                bonded,
             });
             p.stage_started = true;
             p.last_ratio = None;

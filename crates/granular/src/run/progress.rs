@@ -31,6 +31,9 @@ pub struct StageLog {
     /// Bodies removed at its start to make room for the blades put into the bed then
     /// (`[[blades]] placed_at`).
     pub placed: Option<usize>,
+    /// Bonds installed at its start (`[[stages.install_bonds]]`).
+    #[serde(default)]
+    pub bonded: Option<usize>,
 }
 
 /// The run's progress, checkpointed with the state.

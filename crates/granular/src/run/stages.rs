@@ -45,6 +45,34 @@ pub fn apply_stage_materials(s: &Scenario, stage: usize, state: &mut State) -> R
     Ok(())
 }
 
+/// Installs the stage's bonds (`[[stages.install_bonds]]`, in order; the scatter of entry k drawn
+/// with its seed, or the simulation's seed plus k); returns how many, or `None` when the stage
+/// installs none.
+pub fn install_stage_bonds(
+    s: &Scenario,
+    stage: usize,
+    state: &mut State,
+) -> Result<Option<usize>, Error> {
+    let installs = &s.stages[stage].install_bonds;
+    if installs.is_empty() {
+        return Ok(None);
+    }
+    let mut total = 0;
+    for (k, install) in installs.iter().enumerate() {
+        let (spec, selection) = build::bond_selection(s, install, state)?;
+        let seed = install
+            .seed
+            .unwrap_or_else(|| s.simulation.seed.wrapping_add(k as u64));
+        total += state.install_bonds(&spec, &selection, seed).map_err(|e| {
+            Error::Run(format!(
+                "stages.{}.install_bonds[{k}]: {e}",
+                s.stages[stage].name
+            ))
+        })?;
+    }
+    Ok(Some(total))
+}
+
 /// Puts the blades whose `placed_at` is `stage` into the bed: each moves from where it waited
 /// back to its pose, at rest, with its displacement counted from there, and the grains with a
 /// pebble inside its outline or touching it are removed. Returns the number of bodies removed,

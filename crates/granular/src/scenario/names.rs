@@ -252,6 +252,16 @@ named_choice! {
 }
 
 named_choice! {
+    /// `bonds[].model`: PFC's bond models.
+    BondModelName {
+        /// The linear contact bond (strengths as forces, no slip, tension).
+        Contact = "contact",
+        /// The linear parallel bond (a beam beside the contact: force and moment).
+        Parallel = "parallel",
+    }
+}
+
+named_choice! {
     /// `stages[].type`.
     StageType {
         /// Cycle to equilibrium (ratio, max_steps).
@@ -345,6 +355,7 @@ mod tests {
         check::<VerticalStressName>();
         check::<Recorded>();
         check::<StageType>();
+        check::<BondModelName>();
         check::<LawKind>();
     }
 }

@@ -4,6 +4,7 @@
 use super::*;
 
 mod analysis;
+mod bonds;
 mod checks;
 mod materials;
 mod output;
@@ -13,6 +14,7 @@ mod tools;
 mod walls;
 
 use analysis::*;
+use bonds::*;
 use checks::*;
 use materials::*;
 use output::*;
@@ -41,6 +43,7 @@ pub fn validate(s: &Scenario) -> Result<(), Invalid> {
     materials(s)?;
     pairs(s)?;
     clumps(s)?;
+    bonds(s)?;
     particles(s)?;
     walls(s)?;
     measurements(s)?;
