@@ -662,6 +662,8 @@ mod tests {
             started: true,
             applied: 0.0,
             removed: 0.0,
+            strain_bond: 0.0,
+            bond_breakage: 0.0,
         };
         let s = EnergyShares::of(&e).unwrap();
         assert_eq!(s.boundary, 100.0);
