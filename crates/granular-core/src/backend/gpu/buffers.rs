@@ -368,10 +368,7 @@ pub(super) fn pack(
             let pp = state.materials.pair(a as u32, c as u32);
             let r = &mut mat[(a * nm + c) * MS..(a * nm + c + 1) * MS];
             r[..10].copy_from_slice(&[
-                match pp.law {
-                    crate::contact::LawKind::Linear => 0.0,
-                    crate::contact::LawKind::HertzMindlin => 1.0,
-                },
+                pp.law.code() as Real,
                 pp.kn,
                 pp.ks,
                 pp.shear_modulus,

@@ -58,8 +58,17 @@ pub(super) fn source(precision: GpuPrecision, max_neighbours: u32, max_walls: u3
     };
     format!(
         "{math}\nconst MAXN: u32 = {max_neighbours}u;\nconst MAXW: u32 = {max_walls}u;\n\
-         const WG: u32 = {WG}u;\n{COMMON}\n{NEIGHBOURS}\n{FORCES}\n{BODIES}\n{WALLS}"
+         const WG: u32 = {WG}u;\n{}{COMMON}\n{NEIGHBOURS}\n{FORCES}\n{BODIES}\n{WALLS}",
+        law_constants()
     )
+}
+
+/// The registry's law codes as WGSL constants (`const LAW_LINEAR: u32 = 0u;` ...).
+fn law_constants() -> String {
+    crate::contact::LawKind::ALL
+        .iter()
+        .map(|l| format!("const {}: u32 = {}u;\n", l.wgsl_constant(), l.code()))
+        .collect()
 }
 
 /// Every entry point, in the order a step runs them (the last two on demand).
@@ -239,6 +248,24 @@ impl Kernels {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The kernels implement every law of the core's registry: the two functions that switch on
+    /// a pair's law have a `case` of each registered law's constant (a law added to the
+    /// registry without its WGSL would otherwise run as none).
+    #[test]
+    fn every_registered_law_has_its_case_in_the_kernels() {
+        for function in ["fn law_normal(", "fn law_shear_stiffness("] {
+            let start = COMMON.find(function).expect(function);
+            let end = COMMON[start + 1..]
+                .find("\nfn ")
+                .map_or(COMMON.len(), |e| start + 1 + e);
+            let body = &COMMON[start..end];
+            for law in crate::contact::LawKind::ALL {
+                let case = format!("case {}:", law.wgsl_constant());
+                assert!(body.contains(&case), "{function}: no `{case}`");
+            }
+        }
+    }
 
     /// Both precisions' sources parse and validate with naga (no adapter needed).
     #[test]

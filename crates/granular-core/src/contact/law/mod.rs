@@ -5,7 +5,9 @@
 //!
 //! Adding a law: write `my_law.rs` with `pub fn normal(p: &PairParams, k: &ContactGeometry)
 //! -> NormalResponse` and `pub fn shear_stiffness(p: &PairParams, k: &ContactGeometry, fn_elastic:
-//! Real) -> Real`, then add `MyLaw => my_law` to the `contact_laws!` line below.
+//! Real) -> Real`, then add `MyLaw => my_law` to the `contact_laws!` line below, and a `case
+//! LAW_MY_LAW` to the two `switch`es of the GPU's `common.wgsl` (the test
+//! `every_registered_law_has_its_case_in_the_kernels` fails until it has them).
 
 use crate::contact::PairParams;
 use crate::math::Real;
@@ -54,6 +56,18 @@ macro_rules! contact_laws {
             /// The law's name as written in input files (the module name).
             pub fn name(self) -> &'static str {
                 match self { $(LawKind::$variant => stringify!($module)),* }
+            }
+
+            /// The law's code in the GPU's pair table (its index in [`LawKind::ALL`]).
+            pub fn code(self) -> u32 {
+                LawKind::ALL.iter().position(|&l| l == self).expect("registered") as u32
+            }
+
+            /// The name of the WGSL constant that holds [`LawKind::code`] (`LAW_` and the name
+            /// in capitals): the kernels' `switch` on a pair's law has a `case` of it for every
+            /// law (a test checks it), and a case of a law no longer registered does not compile.
+            pub fn wgsl_constant(self) -> String {
+                format!("LAW_{}", self.name().to_uppercase())
             }
 
             /// Looks a law up by name.

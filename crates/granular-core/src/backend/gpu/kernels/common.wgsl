@@ -101,22 +101,34 @@ fn pair_params(a: u32, b: u32) -> Pair {
 struct Normal { force: real, tangent_stiffness: real, strain_energy: real, }
 
 // linear.rs: Fn = kn U.  hertz_mindlin.rs: Fn = c U^(3/2), c = 2 G sqrt(2 R~) / (3 (1 - nu)).
+// The LAW_* constants come from the core's registry (`LawKind::code`, written before this
+// file); a law without its case here fails the test that checks every registered law has one.
 fn law_normal(p: Pair, overlap: real, hertz_radius: real) -> Normal {
-    if (p.law == 0u) {
-        let force = p.kn * overlap;
-        return Normal(force, p.kn, 0.5 * force * overlap);
+    switch p.law {
+        case LAW_LINEAR: {
+            let force = p.kn * overlap;
+            return Normal(force, p.kn, 0.5 * force * overlap);
+        }
+        case LAW_HERTZ_MINDLIN: {
+            let c = 2.0 * p.shear_modulus * sqrt(2.0 * hertz_radius) / (3.0 * (1.0 - p.poisson));
+            let root = sqrt(overlap);
+            let force = c * overlap * root;
+            return Normal(force, 1.5 * c * root, 0.4 * force * overlap);
+        }
+        default: { return Normal(0.0, 0.0, 0.0); }
     }
-    let c = 2.0 * p.shear_modulus * sqrt(2.0 * hertz_radius) / (3.0 * (1.0 - p.poisson));
-    let root = sqrt(overlap);
-    let force = c * overlap * root;
-    return Normal(force, 1.5 * c * root, 0.4 * force * overlap);
 }
 
 fn law_shear_stiffness(p: Pair, hertz_radius: real, fn_elastic: real) -> real {
-    if (p.law == 0u) { return p.ks; }
-    let g2 = p.shear_modulus * p.shear_modulus;
-    return 2.0 * r_cbrt(g2 * 3.0 * (1.0 - p.poisson) * hertz_radius) / (2.0 - p.poisson)
-        * r_cbrt(abs(fn_elastic));
+    switch p.law {
+        case LAW_LINEAR: { return p.ks; }
+        case LAW_HERTZ_MINDLIN: {
+            let g2 = p.shear_modulus * p.shear_modulus;
+            return 2.0 * r_cbrt(g2 * 3.0 * (1.0 - p.poisson) * hertz_radius) / (2.0 - p.poisson)
+                * r_cbrt(abs(fn_elastic));
+        }
+        default: { return 0.0; }
+    }
 }
 
 struct Kin {
