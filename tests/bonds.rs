@@ -483,3 +483,136 @@ fn bonds_survive_renumbering_and_body_removal() {
     let e = &cut.energy;
     assert!(e.residual().abs() < 1e-6 * e.applied.abs(), "{e:?}");
 }
+
+/// A Brazilian disc: a bonded hexagonal packing of 1 mm disks cut to a disc of 30 mm (strengths
+/// 1 +/- 0.2 MPa), between two platens closing at 20 mm/s (no gravity, local damping 0.7).
+/// Returns the peak platen force [N], the force at the end, the breaks up to the peak and in
+/// all by mode, the share of the tensile breaks within D / 4 of the loaded diameter, and D.
+fn brazilian_disc() -> (f64, f64, [usize; 2], [usize; 2], f64, f64) {
+    let r = 1e-3;
+    let diameter = 0.03;
+    let grain = Material::linear("grain", 2500.0, 1e6, 4e5, 0.5);
+    let mut s = state_with(
+        SimParams {
+            gravity: Vec2::zeros(),
+            mass_model: MassModel::Disk {
+                thickness: THICKNESS,
+            },
+            skin: 0.2 * r,
+            ..SimParams::default()
+        },
+        grain,
+        0.0,
+    );
+    let mass_model = s.params.mass_model;
+    let rows = (diameter / (r * 3f64.sqrt())) as i64 + 2;
+    for row in -rows..=rows {
+        for col in -rows..=rows {
+            let x = (2 * col + row.rem_euclid(2)) as f64 * r;
+            let y = row as f64 * r * 3f64.sqrt();
+            if (x * x + y * y).sqrt() + r <= 0.5 * diameter {
+                s.particles
+                    .add_disk(&s.materials, 0, Vec2::new(x, y), r, mass_model)
+                    .unwrap();
+            }
+        }
+    }
+    let top = s
+        .particles
+        .pebbles
+        .pos
+        .iter()
+        .map(|p| p.y + r)
+        .fold(0.0, f64::max);
+    let steel = s.materials.id("steel").unwrap();
+    for (name, y, v, from, to) in [
+        (
+            "bottom",
+            -top,
+            0.02,
+            Vec2::new(0.02, -top),
+            Vec2::new(-0.02, -top),
+        ),
+        (
+            "top",
+            top,
+            -0.02,
+            Vec2::new(-0.02, top),
+            Vec2::new(0.02, top),
+        ),
+    ] {
+        let b = s
+            .walls
+            .add_body(name, Vec2::new(0.0, y), WallMotion::constant(0.0, v, 0.0))
+            .unwrap();
+        s.walls
+            .add_segment(b, "plate", steel, from, to, false)
+            .unwrap();
+    }
+    let spec = BondSpec::Parallel {
+        radius_multiplier: 1.0,
+        stiffness: BondStiffness::PerArea { kn: 5e10, ks: 2e10 },
+        tensile_strength: Strength {
+            mean: 1e6,
+            std_dev: 2e5,
+        },
+        cohesion: Strength {
+            mean: 1e6,
+            std_dev: 2e5,
+        },
+        friction_angle: 0.0,
+        moment_contribution: 1.0,
+    };
+    bond_all(&mut s, &spec, 0.01 * r);
+    let mut cpu = CpuBackend::new(1).unwrap();
+    cpu.upload(&s).unwrap();
+    let (mut peak, mut last, mut at_peak) = (0.0, 0.0, [0, 0]);
+    let count = |st: &State| {
+        let b = &st.contacts.bonds;
+        [b.broken(BreakMode::Tension), b.broken(BreakMode::Shear)]
+    };
+    for _ in 0..400 {
+        cpu.step(100).unwrap();
+        cpu.download(&mut s).unwrap();
+        // The top platen's force on the material, downwards.
+        last = -s.walls.bodies[1].force.y;
+        if last > peak {
+            (peak, at_peak) = (last, count(&s));
+        }
+        if last < 0.3 * peak {
+            break;
+        }
+    }
+    let tensile: Vec<f64> = s
+        .contacts
+        .bonds
+        .breaks
+        .iter()
+        .filter(|b| b.mode == BreakMode::Tension)
+        .map(|b| b.position.x.abs())
+        .collect();
+    let central = tensile.iter().filter(|&&x| x < 0.25 * diameter).count() as f64
+        / tensile.len().max(1) as f64;
+    (peak, last, at_peak, count(&s), central, diameter)
+}
+
+/// The Brazilian disc splits in tension along its loaded diameter: its strength
+/// sigma_t = 2 P / (pi D t) is reported against the bonds' tensile strength; after the peak
+/// the platen force falls below a third of it, at least 2 in 3 of the breaks are tensile, and
+/// more than half of those lie within D / 4 of the loaded diameter (a band of half the disc).
+#[test]
+fn a_bonded_brazilian_disc_splits_in_tension() {
+    let (peak, last, at_peak, all, central, diameter) = brazilian_disc();
+    let sigma_t = 2.0 * peak / (std::f64::consts::PI * diameter * THICKNESS);
+    println!(
+        "Brazilian disc D = {diameter} m: peak {peak:.2} N, sigma_t = 2P / (pi D t) = {sigma_t:.4e} Pa \
+         = {:.3} sigma_c; breaks up to the peak {at_peak:?} (tension, shear), in all {all:?}; \
+         force at the end {last:.2} N; {:.0} % of the tensile breaks within D / 4 of the axis",
+        sigma_t / 1e6,
+        100.0 * central
+    );
+    assert!(last < 0.3 * peak, "the disc split: {last} of {peak} N");
+    assert!(3 * all[0] >= 2 * (all[0] + all[1]), "{all:?}");
+    assert!(central > 0.5, "{central}");
+    assert!(sigma_t > 0.0 && sigma_t < 1e6, "{sigma_t}");
+}
