@@ -405,30 +405,25 @@ fn bonded_runs_are_bitwise_the_same_for_any_thread_count_and_across_a_checkpoint
     let mut s = rained_bed(120, 0.1, 0.003, 0.005, 0.3, 0.7, 5);
     s.params.time_step = TimeStep::Fixed(2e-5);
     let settled = run_cpu(&s, 1, 30_000);
-    let mut bonded = settled.clone();
     let spec = parallel(2e4, 2e4, 20.0, 1.0);
-    let installed = bonded
-        .install_bonds(
-            &spec,
-            &BondSelection {
-                gap: 1e-4,
-                ..Default::default()
-            },
-            11,
-        )
-        .unwrap();
-    assert!(installed > 100, "{installed} bonds");
-    // The bonds are stiffer than the contacts: the fixed step of the bed is refused now.
-    let err = CpuBackend::new(1)
-        .unwrap()
-        .upload(&bonded)
+    let selection = BondSelection {
+        gap: 1e-4,
+        ..Default::default()
+    };
+    // The bonds are stiffer than the contacts: with them the bed's fixed step is refused.
+    let err = settled
+        .clone()
+        .install_bonds(&spec, &selection, 11)
         .unwrap_err()
         .to_string();
     assert!(
         err.contains("time_step") && err.contains("critical"),
         "{err}"
     );
+    let mut bonded = settled.clone();
     bonded.params.time_step = TimeStep::Auto { safety: 0.5 };
+    let installed = bonded.install_bonds(&spec, &selection, 11).unwrap();
+    assert!(installed > 100, "{installed} bonds");
     // The walls move apart: the bed spreads and bonds break.
     for wall in &mut bonded.walls.bodies {
         wall.motion = WallMotion::constant(0.0, -0.5, 0.0);

@@ -270,6 +270,36 @@ fn shear_box_peak_of_a_frictional_packing() {
     assert!(run.state.particles.bodies.len() > 100);
 }
 
+/// A cemented corn (a parallel bond of 5 kPa strength between its grains, installed once the
+/// sample is consolidated) resists shear with its bonds: at the same 2 kPa its peak shear
+/// stress is more than 1.5 times the uncemented one's, and bonds broke across the shear plane.
+#[test]
+fn a_cemented_sample_has_the_cohesion_of_its_bonds() {
+    let mut m = material_of(&small_corn());
+    m.shear_box.length = 0.15;
+    m.shear_box.height = 0.08;
+    let (loose, _) = shear_box::shear_test(&m, 2000.0, false, 0.15).unwrap();
+    let cemented_text = format!(
+        "{}\n[bond]\nmodel = \"parallel\"\nkn = 2.6e8\nks = 2.6e8\ntensile_strength = 5.0e3\n\
+         cohesion = 5.0e3\ngap = 1.0e-4\n",
+        small_corn()
+    );
+    let mut c = material_of(&cemented_text);
+    c.shear_box.length = 0.15;
+    c.shear_box.height = 0.08;
+    let (cemented, run) = shear_box::shear_test(&c, 2000.0, false, 0.15).unwrap();
+    let bonds = &run.state.contacts.bonds;
+    println!(
+        "peak shear stress {:.1} Pa cemented ({} bonds intact, {} broken) against {:.1} Pa",
+        cemented.peak_shear_stress,
+        bonds.len(),
+        bonds.breaks.len(),
+        loose.peak_shear_stress
+    );
+    assert!(cemented.peak_shear_stress > 1.5 * loose.peak_shear_stress);
+    assert!(!bonds.breaks.is_empty() && !bonds.is_empty());
+}
+
 /// A heap poured against the wall (the thesis's method) stands highest at the wall and its
 /// slope lies between the particles' friction angle and 60 deg (measured: 35-40 deg for 1,000
 /// corn grains, steeper than the draw-down heap's 31-32).
@@ -463,6 +493,8 @@ fn bad_lab_input_exits_2_naming_the_key() {
         ("[targets]\nrepose_angle = 27.0\n[fit]\nfree = [\"rolling_friction\", \"local_damping\"]\n", "fit.free[1]: LocalDamping and RollingFriction are both fitted against repose_angle: expected one of them"),
         // Keys of [simulation], which the base file has: written into its table.
         ("[simulation]\nfill_friction = -0.1\n", "simulation.fill_friction: -0.1 is invalid: expected a friction coefficient >= 0"),
+        ("[bond]\nmodel = \"parallel\"\nkn = 2.0e8\nks = 2.0e8\ncohesion = 2.0e3\n", "bond: missing: tensile_strength [Pa]"),
+        ("[bond]\nname = \"glue\"\nmodel = \"contact\"\nnormal_strength = 1.0\nshear_strength = 1.0\n", "bond.name: not allowed here: the lab names the grain's bond"),
     ];
     let base = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),

@@ -91,37 +91,7 @@ impl CpuPipeline {
             }
         };
         if state.dt == 0.0 {
-            state.dt = match state.params.time_step {
-                TimeStep::Fixed(dt) => {
-                    let critical = critical_time_step(
-                        &state.particles,
-                        &state.materials,
-                        &state.walls,
-                        &state.contacts,
-                    );
-                    if dt > critical && !state.params.allow_unstable_time_step {
-                        return Err(GranularError::invalid(
-                            "time_step",
-                            dt,
-                            format!(
-                                "at most the critical estimate {critical:.6e} s (or set allow_unstable_time_step)"
-                            ),
-                        ));
-                    }
-                    dt
-                }
-                TimeStep::Auto { .. } | TimeStep::Coupled { .. } => {
-                    let (safety, critical) = automatic_step(state).unwrap_or((1.0, Real::INFINITY));
-                    if !critical.is_finite() {
-                        return Err(GranularError::invalid(
-                            "time_step",
-                            "auto",
-                            "particles to estimate it from (or a fixed time step)",
-                        ));
-                    }
-                    safety * critical
-                }
-            };
+            state.dt = first_time_step(state)?;
         }
         Ok(displacements)
     }
@@ -282,6 +252,42 @@ impl CpuPipeline {
         state.time += dt;
         state.step += 1;
         Ok(second_displacement)
+    }
+}
+
+/// The time step a state starts with: a fixed one checked against the critical estimate, or
+/// the automatic one.
+pub(crate) fn first_time_step(state: &State) -> Result<Real> {
+    match state.params.time_step {
+        TimeStep::Fixed(dt) => {
+            let critical = critical_time_step(
+                &state.particles,
+                &state.materials,
+                &state.walls,
+                &state.contacts,
+            );
+            if dt > critical && !state.params.allow_unstable_time_step {
+                return Err(GranularError::invalid(
+                    "time_step",
+                    dt,
+                    format!(
+                        "at most the critical estimate {critical:.6e} s (or set allow_unstable_time_step)"
+                    ),
+                ));
+            }
+            Ok(dt)
+        }
+        TimeStep::Auto { .. } | TimeStep::Coupled { .. } => {
+            let (safety, critical) = automatic_step(state).unwrap_or((1.0, Real::INFINITY));
+            if !critical.is_finite() {
+                return Err(GranularError::invalid(
+                    "time_step",
+                    "auto",
+                    "particles to estimate it from (or a fixed time step)",
+                ));
+            }
+            Ok(safety * critical)
+        }
     }
 }
 

@@ -77,7 +77,7 @@ pub fn bond_selection(
     ];
     let selection = BondSelection {
         materials: Some(materials),
-        gap: install.gap,
+        gap: install.gap.or(b.gap).unwrap_or(0.0),
         region: install.region.map(|[lo, hi]| [v2(lo), v2(hi)]),
     };
     Ok((bond_spec(b), selection))

@@ -330,7 +330,8 @@ impl State {
     /// bonded yet; strengths drawn with `seed`, pair by pair in pebble order. A contact bond
     /// takes over its pair's contact (the pair's linear kn and ks, its shear force); a parallel
     /// bond starts unloaded beside it. Returns the number of bonds installed. Call between steps;
-    /// the time step is estimated, or a fixed one checked, again at the next upload.
+    /// the time step is estimated again, or a fixed one checked (an error where the bonds make
+    /// it unstable).
     pub fn install_bonds(
         &mut self,
         spec: &BondSpec,
@@ -458,11 +459,18 @@ impl State {
         }
         let count = added.len();
         let contact_bonds = added.iter().any(|b| b.is_contact_bond());
+        let before = self.contacts.bonds.len();
         self.contacts.bonds.bonds.extend(added);
         if count > 0 {
-            // The bonds stiffen the bodies: the step is estimated (or a fixed one checked)
-            // again before the next step.
-            self.dt = 0.0;
+            // The bonds stiffen the bodies: the step is estimated again (or a fixed one
+            // checked: where the bonds make it unstable, an error and no bonds installed).
+            match crate::pipeline::first_time_step(self) {
+                Ok(dt) => self.dt = dt,
+                Err(e) => {
+                    self.contacts.bonds.bonds.truncate(before);
+                    return Err(e);
+                }
+            }
         }
         if contact_bonds {
             // Their pairs leave the contact list at the next step.

@@ -106,7 +106,11 @@ fn for_each_contact(
 ) {
     let pebbles = &particles.pebbles;
     let bodies = &particles.bodies;
-    for i in 0..pebbles.len() {
+    // A list not built yet (a state never stepped, e.g. bonded before its first step) has no
+    // contacts to visit.
+    let built = store.pairs.start.len() == pebbles.len() + 1
+        && store.walls.start.len() == pebbles.len() + 1;
+    for i in (0..pebbles.len()).filter(|_| built) {
         let bi = pebbles.body[i] as usize;
         for s in store.pairs.row(i) {
             let j = store.pairs.slots[s].other as usize;

@@ -3,7 +3,7 @@
 //! with. It is written into each test's scenario as `[[materials]]`, `[[pairs]]`, `[[clumps]]`
 //! and `[[particles]]`, so that a lab test is a scenario a user can run and edit.
 
-use crate::scenario::{self, KeyPath, MaterialSpec, SizeSpec};
+use crate::scenario::{self, BondSection, KeyPath, MaterialSpec, SizeSpec};
 use crate::Error;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -41,6 +41,11 @@ pub struct LabMaterial {
     pub repose: ReposeSpec,
     /// The automatic fit (`granular calibrate` fits these parameters first).
     pub fit: Option<super::fit::FitSpec>,
+    /// A bond between the grains (the keys of a scenario's `[[bonds]]` entry without `name`
+    /// and `materials`): a cemented material. The oedometer and the shear box bond their
+    /// packed samples at the start of the loading (the oedometer's first loading, the shear);
+    /// the density and repose tests run unbonded.
+    pub bond: Option<BondSection>,
 }
 
 /// `[steel]`: the grain-steel contact.
@@ -334,6 +339,25 @@ impl LabMaterial {
     /// as each test's scenario, by the scenario's rules).
     fn check(&self) -> Result<(), Bad> {
         let r = scenario::root;
+        if let Some(b) = &self.bond {
+            need(
+                b.name.is_empty(),
+                r("bond").k("name"),
+                "not allowed here: the lab names the grain's bond",
+            )?;
+            need(
+                b.materials.iter().all(|m| m.is_empty()),
+                r("bond").k("materials"),
+                "not allowed here: the lab bonds the grain with itself",
+            )?;
+            scenario::check_bond_keys(r("bond"), b)?;
+            need(
+                b.model != scenario::BondModelName::Contact
+                    || self.material.law == granular_core::contact::LawKind::Linear,
+                r("bond").k("model"),
+                "\"contact\" is invalid with the grain's law: a contact bond needs the linear law",
+            )?;
+        }
         need(
             !self.material.rigid,
             r("material").k("rigid"),
@@ -697,6 +721,15 @@ impl LabMaterial {
                 d.join(", ")
             );
         }
+        if let Some(b) = &self.bond {
+            let mut b = b.clone();
+            b.name = "bond".into();
+            b.materials = [self.material.name.clone(), self.material.name.clone()];
+            t += &format!(
+                "[[bonds]]\n{}\n",
+                toml::to_string(&b).expect("a bond serialises")
+            );
+        }
         t
     }
 
@@ -720,6 +753,16 @@ impl LabMaterial {
             ),
             None => String::new(),
         }
+    }
+
+    /// The loading stage's entries: [`LabMaterial::unpacking`], and with a `[bond]` the
+    /// `[[stages.install_bonds]]` that bonds the packed sample.
+    pub fn loading(&self) -> String {
+        let mut t = self.unpacking();
+        if self.bond.is_some() {
+            t += "  [[stages.install_bonds]]\n  bond = \"bond\"\n";
+        }
+        t
     }
 
     /// A `[[particles]]` entry raining `count` grains into `region` (with its own seed).

@@ -97,7 +97,7 @@ pub fn scenario(m: &LabMaterial, porosity: f64) -> String {
     // Seated at the fill friction (a packing under the lower stress), loaded at the grain's own.
     t += &settle("seat", None, "");
     for c in 1..=o.cycles {
-        let materials = if c == 1 { m.unpacking() } else { String::new() };
+        let materials = if c == 1 { m.loading() } else { String::new() };
         t += &settle(&format!("load{c}"), Some(o.max_stress), &materials);
         t += &settle(&format!("unload{c}"), Some(o.min_stress), "");
     }

@@ -128,7 +128,7 @@ pub fn scenario(m: &LabMaterial, sigma: f64, steel: bool, porosity: f64) -> Stri
         m.simulation.settle_ratio,
         b.displacement / b.speed,
         v = b.speed,
-        unpack = m.unpacking(),
+        unpack = m.loading(),
     );
     t
 }

@@ -63,8 +63,9 @@ pub fn install_stage_bonds(
         let seed = install
             .seed
             .unwrap_or_else(|| s.simulation.seed.wrapping_add(k as u64));
+        // Bad input, not a failed run: a fixed step the bonds make unstable.
         total += state.install_bonds(&spec, &selection, seed).map_err(|e| {
-            Error::Run(format!(
+            Error::Input(format!(
                 "stages.{}.install_bonds[{k}]: {e}",
                 s.stages[stage].name
             ))

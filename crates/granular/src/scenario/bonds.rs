@@ -8,13 +8,20 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BondSection {
-    /// Unique name (what `install_bonds` refers to).
+    /// Unique name (what `install_bonds` refers to; a lab material's `[bond]` has none: the lab
+    /// names it).
+    #[serde(default, skip_serializing_if = "String::is_empty")]
     pub name: String,
     /// "contact" or "parallel".
     #[serde(with = "names")]
     pub model: BondModelName,
-    /// The two material names (either order; the same twice for a material with itself).
+    /// The two material names (either order; the same twice for a material with itself; a lab
+    /// material's `[bond]` has none: its grain with itself).
+    #[serde(default, skip_serializing_if = "no_materials")]
     pub materials: [String; 2],
+    /// The largest gap [m] of the pairs it bonds where an `install_bonds` entry gives none
+    /// (default 0: touching pairs).
+    pub gap: Option<f64>,
     /// Contact bond: tensile strength [N].
     pub normal_strength: Option<f64>,
     /// Contact bond: shear strength [N].
@@ -42,16 +49,19 @@ pub struct BondSection {
     pub strength_scatter: Option<f64>,
 }
 
+fn no_materials(m: &[String; 2]) -> bool {
+    m[0].is_empty() && m[1].is_empty()
+}
+
 /// `[[stages.install_bonds]]`: bond the pairs of a `[[bonds]]` kind at the stage's start.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct InstallBondsSpec {
     /// The `[[bonds]]` name.
     pub bond: String,
-    /// Largest gap between the disks' surfaces [m] (default 0: touching pairs; contact bonds
-    /// bond touching pairs only).
-    #[serde(default)]
-    pub gap: f64,
+    /// Largest gap between the disks' surfaces [m] (default: the bond's `gap`, else 0:
+    /// touching pairs; contact bonds bond touching pairs only).
+    pub gap: Option<f64>,
     /// Only pairs with both centres in `[[x0, y0], [x1, y1]]` [m].
     pub region: Option<[[f64; 2]; 2]>,
     /// Seed of the strengths' scatter (default: the simulation's seed).

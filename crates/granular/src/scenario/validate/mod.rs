@@ -4,7 +4,7 @@
 use super::*;
 
 mod analysis;
-mod bonds;
+pub(super) mod bonds;
 mod checks;
 mod materials;
 mod output;
