@@ -1,8 +1,9 @@
 //! The CPU pipeline: stateless apart from scratch memory; `step` takes the state it advances.
 //!
-//! One step: (rebuild the neighbour list if needed) -> the bonds (`bond::stage`) -> one sweep over chunks of bodies: forces
-//! into the contact slots of the chunk's rows, then its bodies: gather per pebble, sum, damp,
-//! leapfrog, move the pebbles (`sweep`) -> walls: loads, motion, boundary work -> energy ledger.
+//! One step: (rebuild the neighbour list if needed) -> the bonds (`bond::stage`; their time is
+//! counted with the sweep's) -> one sweep over chunks of bodies: forces into the contact slots
+//! of the chunk's rows, then its bodies: gather per pebble, sum, damp, leapfrog, move the
+//! pebbles (`sweep`) -> walls: loads, motion, boundary work -> energy ledger.
 
 use crate::bond::stage::{bond_stage, BondLoads};
 use crate::broad_phase;

@@ -2,8 +2,8 @@
 //! above the immersed depth (thesis Sec. 5.3, after Osman 1964). The sets are compacted in place
 //! with the survivors in their order (so a run stays bitwise reproducible), the neighbour list is
 //! remapped with its history, and what the removed bodies carry away - their kinetic energy and
-//! the strain energy of their contacts and bonds - is booked as [`EnergyLedger::removed`], so the ledger
-//! still closes. Work their contacts still owed from the last step is settled first, as the next
+//! the strain energy of their contacts and bonds - is booked as [`EnergyLedger::removed`], so
+//! the ledger still closes. Work their contacts still owed from the last step is settled first, as the next
 //! step would have settled it.
 //!
 //! [`EnergyLedger::removed`]: crate::energy::EnergyLedger::removed
