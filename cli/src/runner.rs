@@ -263,7 +263,20 @@ pub fn check(args: &CheckArgs) -> Result<(), CliError> {
         } else {
             format!("; sets {}", changes.join("; "))
         };
-        println!("  stage:      {}: {what}{motions}{changes}", st.name);
+        let bonds: Vec<String> = st
+            .install_bonds
+            .iter()
+            .map(|b| match b.gap {
+                Some(gap) => format!("{} within {gap} m", b.bond),
+                None => b.bond.clone(),
+            })
+            .collect();
+        let bonds = if bonds.is_empty() {
+            String::new()
+        } else {
+            format!("; bonds {}", bonds.join(", "))
+        };
+        println!("  stage:      {}: {what}{motions}{changes}{bonds}", st.name);
     }
     let (backend, precision) = (s.simulation.backend.name(), s.simulation.precision.name());
     if let Some(bed) = granular::run::describe_bed(&s, &file, backend, precision)? {

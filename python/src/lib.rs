@@ -444,6 +444,38 @@ impl Simulation {
         Ok(d)
     }
 
+    /// The intact bonds: `pebbles` (b, 2) pebble pairs (i, j), `forces` (b, 2) the normal
+    /// (compression positive) and shear force on pebble i [N], `moments` (b,) [N m]; and every
+    /// break so far: `break_times` (k,) [s], `break_points` (k, 2) [m], `break_modes` (k,)
+    /// ("tension" or "shear"). Copies.
+    fn bonds<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let f = self.frame();
+        let breaks = &self.run.state().contacts.bonds.breaks;
+        let d = PyDict::new(py);
+        d.set_item("pebbles", pairs(py, f.bond_pebbles)?)?;
+        d.set_item("forces", pairs(py, f.bond_force)?)?;
+        d.set_item("moments", column(py, f.bond_moment))?;
+        d.set_item(
+            "break_times",
+            column(py, breaks.iter().map(|b| b.time).collect()),
+        )?;
+        d.set_item(
+            "break_points",
+            pairs(
+                py,
+                breaks
+                    .iter()
+                    .flat_map(|b| [b.position.x, b.position.y])
+                    .collect(),
+            )?,
+        )?;
+        d.set_item(
+            "break_modes",
+            breaks.iter().map(|b| b.mode.name()).collect::<Vec<_>>(),
+        )?;
+        Ok(d)
+    }
+
     /// The energy ledger's totals [J], as summary.json gives them.
     #[getter]
     fn energy(&self, py: Python<'_>) -> PyResult<PyObject> {

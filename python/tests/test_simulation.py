@@ -143,6 +143,27 @@ def test_removed_bodies_leave_and_their_energy_is_booked():
         sim.remove_bodies([999999])
 
 
+def test_bonds_break_under_the_lid_and_their_energy_is_in_the_ledger():
+    """tests/good/tiny_bonded.toml from Python: the stage that bonds the settled sample, the
+    bonds' arrays, their breaks, and the ledger with the bonds' terms closing."""
+    sim = granular.load(TINY_PUSH.parent / "tiny_bonded.toml").build()
+    sim.run_stage()  # fill
+    sim.run_stage()  # approach
+    assert len(sim.bonds()["pebbles"]) == 0
+    sim.step(1)  # the crush stage starts: its bonds are installed
+    installed = len(sim.bonds()["pebbles"])
+    assert installed > 100
+    sim.run()
+    b = sim.bonds()
+    broken = len(b["break_modes"])
+    assert broken > 0 and len(b["pebbles"]) + broken == installed
+    assert set(b["break_modes"]) <= {"tension", "shear"}
+    assert b["break_points"].shape == (broken, 2) and b["forces"].shape == (installed - broken, 2)
+    e = sim.energy
+    assert e["bond_breakage"] > 0.0 and e["strain_bond"] > 0.0
+    assert abs(e["residual"]) < 1e-3 * e["boundary"]
+
+
 def test_a_wall_velocity_set_from_python_moves_the_wall():
     sim = granular.load(TINY_PUSH).build()
     sim.set_wall_velocity("blade", 0.1, 0.0)

@@ -422,6 +422,8 @@ pub fn energy_json(e: &granular_core::energy::EnergyLedger) -> serde_json::Value
         "friction_particle_wall": e.friction_particle_wall,
         "damping": e.damping(),
         "removed": e.removed,
+        "strain_bond": e.strain_bond,
+        "bond_breakage": e.bond_breakage,
         "residual": e.residual(),
     })
 }

@@ -172,6 +172,52 @@ fn a_paused_checkpointed_and_resumed_run_is_the_straight_run() {
     assert_eq!(second.progress().stages, straight.progress().stages);
 }
 
+/// A bonded run (`tests/good/tiny_bonded.toml`) paused mid-crush, with bonds intact and broken,
+/// checkpointed and resumed on 2 threads ends bitwise as the straight run on 1: the state, the
+/// bonds and their break log, the series.
+#[test]
+fn a_bonded_run_resumed_from_its_checkpoint_is_the_straight_run() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../tests/good/tiny_bonded.toml"
+    ))
+    .unwrap();
+    let s = || scenario::parse("tiny_bonded.toml", &text).unwrap();
+    let mut straight = Run::new(s(), text.clone(), "tiny_bonded.toml", "cpu", 1, "f64").unwrap();
+    straight.advance(&mut Quiet, None).unwrap();
+    straight.complete().unwrap();
+    let end = straight.state().step;
+    let mut first = Run::new(s(), text.clone(), "tiny_bonded.toml", "cpu", 1, "f64").unwrap();
+    assert_eq!(
+        first.advance(&mut Quiet, Some(end - 600)).unwrap(),
+        Advance::Paused
+    );
+    let bonds = &first.state().contacts.bonds;
+    assert!(
+        !bonds.is_empty() && !bonds.breaks.is_empty(),
+        "paused mid-crush"
+    );
+    let dir = std::env::temp_dir().join(format!("granular-bonded-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    write_checkpoint(&dir, first.state(), first.progress()).unwrap();
+    let (progress, state) = read_checkpoint(&dir).unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    let mut second = Run::resume(s(), text.clone(), progress, state, "cpu", 2, "f64").unwrap();
+    assert_eq!(second.advance(&mut Quiet, None).unwrap(), Advance::Finished);
+    second.complete().unwrap();
+    assert_eq!(second.state().state_hash(), straight.state().state_hash());
+    assert_eq!(
+        second.state().contacts.bonds,
+        straight.state().contacts.bonds
+    );
+    let bits =
+        |rows: &[Vec<f64>]| -> Vec<u64> { rows.iter().flatten().map(|v| v.to_bits()).collect() };
+    assert_eq!(
+        bits(&second.progress().rows),
+        bits(&straight.progress().rows)
+    );
+}
+
 /// An observer's stop ends the run after the chunk it was asked at, with a checkpoint due
 /// first; a resume of another scenario text is refused.
 #[test]
