@@ -1,7 +1,7 @@
 //! A lab material file (`materials/corn.toml`): the grain's contact parameters, its grain-steel
 //! contact, the grain's shape and size, the test boxes' sizes and the values the lab compares
-//! with. It is written into each test's scenario as `[[materials]]`, `[[pairs]]`, `[[clumps]]`
-//! and `[[particles]]`, so that a lab test is a scenario a user can run and edit.
+//! with. It is written into each test's scenario as `[[materials]]`, `[[pairs]]`, `[[clumps]]`,
+//! `[[bonds]]` and `[[particles]]`, so that a lab test is a scenario a user can run and edit.
 
 use crate::scenario::{self, BondSection, KeyPath, MaterialSpec, SizeSpec};
 use crate::Error;
@@ -695,7 +695,8 @@ impl LabMaterial {
     }
 
     /// The scenario sections of the material: `[simulation]` (with `extra` lines), the grain
-    /// and steel `[[materials]]`, the grain-steel `[[pairs]]` and the `[[clumps]]` template.
+    /// and steel `[[materials]]`, the grain-steel `[[pairs]]`, the `[[clumps]]` template and
+    /// the grain's `[[bonds]]` kind ("bond").
     pub fn sections(&self, seed: u64, extra: &str) -> String {
         let s = &self.simulation;
         let m = toml::to_string(&self.material).expect("a material serialises");
