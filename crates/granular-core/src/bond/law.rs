@@ -65,6 +65,25 @@ impl BondModel {
             BondModel::Parallel(_) => "parallel",
         }
     }
+
+    /// The stiffnesses of its normal, shear and bending springs: a contact bond's kn, ks (no
+    /// bending spring), a parallel bond's kn_b A, ks_b A and kn_b I.
+    #[inline(always)]
+    pub fn springs(&self) -> (Real, Real, Real) {
+        match self {
+            BondModel::Contact(p) => (p.kn, p.ks, 0.0),
+            BondModel::Parallel(p) => p.springs(),
+        }
+    }
+}
+
+impl ParallelBondParams {
+    /// kn_b A, ks_b A and kn_b I.
+    #[inline(always)]
+    pub fn springs(&self) -> (Real, Real, Real) {
+        let (area, inertia) = section(self.radius, self.thickness);
+        (self.kn * area, self.ks * area, self.kn * inertia)
+    }
 }
 
 /// The bond's section in 2D with thickness t: A = 2 Rb t, I = (2/3) Rb^3 t.
@@ -190,8 +209,7 @@ pub fn parallel_bond_stresses(p: &ParallelBondParams, f: &BondForce) -> (Real, R
 /// (tau > c_b - sigma_n tan phi_b). A broken bond puts nothing on the pebbles.
 #[inline(always)]
 pub fn parallel_bond(p: &ParallelBondParams, k: &BondKinematics, old: &BondForce) -> BondResponse {
-    let (area, inertia) = section(p.radius, p.thickness);
-    let (kn, ks, kb) = (p.kn * area, p.ks * area, p.kn * inertia);
+    let (kn, ks, kb) = p.springs();
     let force = BondForce {
         normal: old.normal - kn * k.normal_velocity * k.dt,
         shear: old.shear - ks * k.tangential_velocity * k.dt,
@@ -225,9 +243,9 @@ pub fn parallel_bond(p: &ParallelBondParams, k: &BondKinematics, old: &BondForce
 }
 
 /// The energies F_a F_b / 2k of a bond's normal, shear and bending springs (0 for a spring of
-/// no stiffness).
+/// no stiffness); F_a = F_b: the energy they store.
 #[inline(always)]
-fn springs(a: &BondForce, b: &BondForce, kn: Real, ks: Real, kb: Real) -> BondStrain {
+pub fn springs(a: &BondForce, b: &BondForce, kn: Real, ks: Real, kb: Real) -> BondStrain {
     let spring = |fa: Real, fb: Real, k: Real| if k > 0.0 { 0.5 * fa * fb / k } else { 0.0 };
     BondStrain {
         normal: spring(a.normal, b.normal, kn),

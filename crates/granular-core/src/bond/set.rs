@@ -5,7 +5,7 @@
 //! distribution by a seeded generator in pair order (the same bonds for any thread count).
 
 use super::law::{
-    section, BondForce, BondModel, BondStrain, BreakMode, ContactBondParams, ParallelBondParams,
+    springs, BondForce, BondModel, BondStrain, BreakMode, ContactBondParams, ParallelBondParams,
 };
 use crate::contact::LawKind;
 use crate::error::{check_finite, check_non_negative, check_positive, GranularError, Result};
@@ -31,29 +31,8 @@ pub struct Bond {
 impl Bond {
     /// The energy its springs store [J].
     pub fn strain(&self) -> BondStrain {
-        let f = &self.force;
-        let spring = |force: Real, k: Real| {
-            if k > 0.0 {
-                0.5 * force * force / k
-            } else {
-                0.0
-            }
-        };
-        match &self.model {
-            BondModel::Contact(p) => BondStrain {
-                normal: spring(f.normal, p.kn),
-                shear: spring(f.shear, p.ks),
-                bending: 0.0,
-            },
-            BondModel::Parallel(p) => {
-                let (area, inertia) = section(p.radius, p.thickness);
-                BondStrain {
-                    normal: spring(f.normal, p.kn * area),
-                    shear: spring(f.shear, p.ks * area),
-                    bending: spring(f.moment, p.kn * inertia),
-                }
-            }
-        }
+        let (kn, ks, kb) = self.model.springs();
+        springs(&self.force, &self.force, kn, ks, kb)
     }
 
     /// Whether it is a contact bond (its pair is kept out of the contact list while it holds).

@@ -6,7 +6,6 @@
 //! further ([`dashpot_factor`]).
 
 use crate::body::Particles;
-use crate::bond::{section, BondModel};
 use crate::contact::ContactStore;
 use crate::contact::{ContactGeometry, MaterialTable};
 use crate::math::{cross, perp, Real, Vec2};
@@ -179,13 +178,7 @@ fn for_each_contact(
         let n = d / dist;
         let overlap = pebbles.radius[i] + pebbles.radius[j] - dist;
         let point = pebbles.pos[i] - n * (pebbles.radius[i] - 0.5 * overlap);
-        let (kn, ks, kr) = match &bond.model {
-            BondModel::Contact(p) => (p.kn, p.ks, 0.0),
-            BondModel::Parallel(p) => {
-                let (area, inertia) = section(p.radius, p.thickness);
-                (p.kn * area, p.ks * area, p.kn * inertia)
-            }
-        };
+        let (kn, ks, kr) = bond.model.springs();
         for b in [pebbles.body[i] as usize, pebbles.body[j] as usize] {
             visit(BodyContact {
                 body: b,

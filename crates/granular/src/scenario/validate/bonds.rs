@@ -60,20 +60,24 @@ pub(super) fn bonds(s: &Scenario) -> Result<(), Invalid> {
                 );
             };
             if let Some(gap) = install.gap {
-                non_negative(p.k("gap"), gap, "gap [m]")?;
-                if b.model == BondModelName::Contact && gap > 0.0 {
-                    return bad(
-                        p.k("gap"),
-                        format!(
-                            "{gap} is invalid: a contact bond bonds touching pairs (gap = 0); a parallel bond may span a gap"
-                        ),
-                    );
-                }
+                gap_of(p.k("gap"), b.model, gap)?;
             }
             if let Some(r) = install.region {
                 region(p.k("region"), r)?;
             }
         }
+    }
+    Ok(())
+}
+
+/// A bond's gap (of a kind or of an install entry): >= 0, and 0 for a contact bond.
+fn gap_of(path: KeyPath, model: BondModelName, gap: f64) -> Result<(), Invalid> {
+    non_negative(path.clone(), gap, "gap [m]")?;
+    if model == BondModelName::Contact && gap > 0.0 {
+        return bad(
+            path,
+            format!("{gap} is invalid: a contact bond bonds touching pairs (gap = 0); a parallel bond may span a gap"),
+        );
     }
     Ok(())
 }
@@ -84,13 +88,7 @@ pub fn check_bond_keys(p: KeyPath, b: &BondSection) -> Result<(), Invalid> {
     let scatter = b.strength_scatter.unwrap_or(0.0);
     non_negative(p.k("strength_scatter"), scatter, "strength_scatter")?;
     if let Some(gap) = b.gap {
-        non_negative(p.k("gap"), gap, "gap [m]")?;
-        if b.model == BondModelName::Contact && gap > 0.0 {
-            return bad(
-                p.k("gap"),
-                format!("{gap} is invalid: a contact bond bonds touching pairs (gap = 0); a parallel bond may span a gap"),
-            );
-        }
+        gap_of(p.k("gap"), b.model, gap)?;
     }
     match b.model {
         BondModelName::Contact => {
