@@ -329,16 +329,18 @@ fn poured_heap_stands_against_the_wall() {
 
 /// The fit recovers the parameters a run was made with from that run's measurements: kn from
 /// E' (linear: one proportional step, then the secant; within 20 %) and the grain-steel friction
-/// from the steel plate's envelope angle (within 0.02, in the sliding range), each searched to a tight tolerance from
-/// a wrong start.
+/// from the steel plate's envelope angle (within 0.02, in the sliding range), each searched from
+/// a wrong start to a tolerance at the scale of the small sample's scatter.
 #[test]
 fn fit_recovers_known_parameters() {
     let m = material_of(&small_corn());
     let mut memo = fit::Memo::new();
-    let kn = recover(&m, fit::Free::Kn, 3.0e5, 6.0e5, 0.01, &mut memo);
-    // E' is met to 1 %, but kn only to the scatter of E' between the packings an 83-grain
-    // specimen settles into (the packing is made anew at each kn: E' of 300 and 343 kN/m
-    // measured within 0.1 % of each other): within 20 %.
+    let kn = recover(&m, fit::Free::Kn, 3.0e5, 6.0e5, 0.05, &mut memo);
+    // E' is met to 5 %, and kn only to the scatter of E' between the packings an 83-grain
+    // specimen settles into (the packing is made anew at each kn): measured 2026-12-25, E' of
+    // 629, 657, 727, 708, 733 kPa at kn 277, 309, 314, 348, 336 kN/m - not monotonic, +/-6 %
+    // about the line, so a 1 % target (this test's until then) is met only by a lucky packing
+    // (it was, until the rotation's sine changed in the last bits). kn within 20 %.
     assert!((kn.value / 3.0e5 - 1.0).abs() < 0.20, "kn {}", kn.value);
     // Below the grain's own friction angle, where the sample slides on the plate (above it, the
     // sample fails within itself and the angle stops growing: not identifiable).

@@ -54,6 +54,7 @@ fn thesis_kinds_are_the_generators() {
         "blade_corn",
         "blade_corn_box1300",
         "blade_corn_box1300_constant_depth",
+        "blade_corn_calibrated_box1300_constant_depth",
         "blade_corn_constant_depth",
         "blade_corn_fast",
         "blade_wheat",

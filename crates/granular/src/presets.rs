@@ -4,7 +4,8 @@
 //! `blade-corn-N`: N two-disk corn clumps of `materials/corn.toml` (Table 4.1's simulated corn:
 //! kn = ks = 420 kN/m per entity, 855 kg/m^3, mu 0.10, corn-steel 14.3 deg, 0.2 m thick, local
 //! damping 0.7, PFC's time step with safety 0.8) rained over a steel box 1.3 m long (the README's
-//! thesis case) at a solid fraction of 0.45 and settled; a vertical blade (alpha 90, H 0.5 m,
+//! thesis case) at a solid fraction of 0.45, numbered in rows once placed (`sort_bodies`, as the
+//! thesis scenarios are) and settled; a vertical blade (alpha 90, H 0.5 m,
 //! 10 mm thick, tip 0.3 m from the left wall, h = 40 % of the bed's height) is then put into the
 //! settled bed (`placed_at`) and cuts at 10 mm/s with the energy ledger on.
 //! `blade-corn-cemented-N`: the same bed of `materials/corn_cemented.toml` (the corn with
@@ -81,7 +82,7 @@ pub fn blade_scenario(
     let depth = 0.4 * surface;
     let mut t = format!(
         "[input]\nversion = 1\ntitle = \"blade-corn-{clumps}\"\n\n{}",
-        corn.sections(seed, "")
+        corn.sections(seed, "sort_bodies = true\n")
     );
     t += &format!(
         r#"[[walls]]
@@ -142,6 +143,8 @@ mod tests {
         assert_eq!(state.particles.pebbles.len(), 600);
         assert_eq!(s.blades[0].placed_at.as_deref(), Some("place"));
         assert!(state.params.track_energy);
+        // Numbered in rows as the thesis scenarios are (a rained bed unsorted steps ~1.4x slower).
+        assert!(s.simulation.sort_bodies);
     }
 
     /// The cemented preset is the same bed (the same grains from the same seed) with the bonds

@@ -9,7 +9,7 @@
 
 use crate::body::{DOF_ROT, DOF_X, DOF_Y};
 use crate::contact::store::PairSlot;
-use crate::math::{cross, omega_cross, rotate_by, Real, Vec2};
+use crate::math::{cross, omega_cross, rotate_by, sin_cos, Real, Vec2};
 use crate::state::BodyDamping;
 use crate::sweep::BODY_CHUNK;
 
@@ -303,8 +303,10 @@ fn integrate_chunk<const SINGLE: bool, const E: bool>(
     // loop, in body order as before (the same bits): six running sums more in the loop left it
     // short of registers, its values spilled to the stack (~2 % of a step with the ledger).
     let mut work = ChunkWork::zeros();
+    // Pebbles off their bodies' centres somewhere (clumps): they move after the body loop.
+    let rotating = !offsets.is_empty();
     assert!(
-        !E || n <= BODY_CHUNK,
+        !(E || rotating) || n <= BODY_CHUNK,
         "a chunk holds at most BODY_CHUNK bodies"
     );
     for k in 0..n {
@@ -373,21 +375,42 @@ fn integrate_chunk<const SINGLE: bool, const E: bool>(
         omega[k] = w_new;
         pos[k] += v_new * dt;
         angle[k] += w_new * dt;
-        // Move the pebbles with the body; the rotation's sine and cosine once per body, not per
-        // pebble (they were a quarter of a clumped bed's step), and only where an offset needs it.
-        let mut rotation: Option<(Real, Real)> = None;
-        for local in pebbles {
-            let offset = offsets.get(local).copied().unwrap_or_else(Vec2::zeros);
-            if offsets.is_empty() || (offset.x == 0.0 && offset.y == 0.0) {
+        if !rotating {
+            // Every pebble at its body's centre: it moves with the body.
+            for local in pebbles {
                 pp[local] = pos[k];
                 pv[local] = v_new;
-            } else {
-                let (s, co) = *rotation.get_or_insert_with(|| angle[k].sin_cos());
-                let arm = rotate_by(offset, s, co);
-                pp[local] = pos[k] + arm;
-                pv[local] = v_new + omega_cross(w_new, arm);
+                pw[local] = w_new;
             }
-            pw[local] = w_new;
+        }
+    }
+    if rotating {
+        // The pebbles of clumps move with their bodies after the body loop: the rotations'
+        // sines and cosines first, once per body (not per pebble) in a pass of their own, which
+        // the branch-free polynomial lets overlap from body to body.
+        let mut rotation = [(0.0, 0.0); BODY_CHUNK];
+        let rotation = &mut rotation[..n];
+        for (r, &a) in rotation.iter_mut().zip(angle.iter()) {
+            *r = sin_cos(a);
+        }
+        for k in 0..n {
+            let body = first_body + k;
+            let pebbles =
+                start[body] as usize - first_pebble..start[body + 1] as usize - first_pebble;
+            let (s, co) = rotation[k];
+            let (p, v, w) = (pos[k], vel[k], omega[k]);
+            for local in pebbles {
+                let offset = offsets[local];
+                if offset.x == 0.0 && offset.y == 0.0 {
+                    pp[local] = p;
+                    pv[local] = v;
+                } else {
+                    let arm = rotate_by(offset, s, co);
+                    pp[local] = p + arm;
+                    pv[local] = v + omega_cross(w, arm);
+                }
+                pw[local] = w;
+            }
         }
     }
     if E {

@@ -3,6 +3,7 @@
 //! pipeline per entry point. Device buffers live apart, in `buffers.rs`.
 
 use super::GpuPrecision;
+use crate::math;
 
 /// Threads per workgroup of every kernel.
 pub(super) const WG: u32 = 64;
@@ -17,30 +18,16 @@ const WALLS: &str = include_str!("kernels/walls.wgsl");
 const BONDS: &str = include_str!("kernels/bonds.wgsl");
 
 /// Math the two precisions provide differently: Vulkan's GLSL.std.450 has no 64-bit sin, cos
-/// or pow, so the f64 path evaluates them itself (range-reduced Taylor series to 1 ulp; Newton
-/// steps on an f32 cube root).
+/// or pow, so the f64 path evaluates them itself: the CPU's [`math::sin_cos`] from its
+/// constants ([`f64_sin_cos`]; WGSL's `round` is to nearest, ties to even, as the CPU's shift),
+/// and Newton steps on an f32 cube root.
 const F32_MATH: &str = "
 alias real = f32;
 fn r_sincos(x: real) -> vec2<real> { return vec2<real>(sin(x), cos(x)); }
 fn r_cbrt(x: real) -> real { if (x <= 0.0) { return 0.0; } return pow(x, 1.0 / 3.0); }
 ";
 
-const F64_MATH: &str = "
-alias real = f64;
-fn r_sincos(x: real) -> vec2<real> {
-    let k = floor(x * 0.6366197723675814 + 0.5);
-    let r = (x - k * 1.5707963267948966) - k * 6.123233995736766e-17;
-    let r2 = r * r;
-    let s = r * (1.0 + r2 * (-1.0 / 6.0 + r2 * (1.0 / 120.0 + r2 * (-1.0 / 5040.0 + r2 * (1.0 / 362880.0
-        + r2 * (-1.0 / 39916800.0 + r2 * (1.0 / 6227020800.0 + r2 * (-1.0 / 1307674368000.0))))))));
-    let c = 1.0 + r2 * (-0.5 + r2 * (1.0 / 24.0 + r2 * (-1.0 / 720.0 + r2 * (1.0 / 40320.0
-        + r2 * (-1.0 / 3628800.0 + r2 * (1.0 / 479001600.0 + r2 * (-1.0 / 87178291200.0)))))));
-    let q = i32(k) & 3;
-    if (q == 0) { return vec2<real>(s, c); }
-    if (q == 1) { return vec2<real>(c, -s); }
-    if (q == 2) { return vec2<real>(-s, -c); }
-    return vec2<real>(-c, s);
-}
+const F64_CBRT: &str = "
 fn r_cbrt(x: real) -> real {
     if (x <= 0.0) { return 0.0; }
     var y = real(pow(f32(x), 1.0 / 3.0));
@@ -51,11 +38,43 @@ fn r_cbrt(x: real) -> real {
 }
 ";
 
+/// `r_sincos` in f64: [`math::sin_cos`] line by line, its constants written in.
+fn f64_sin_cos() -> String {
+    // c0 + r2 * (c1 + r2 * (... + r2 * cn)): the CPU's Horner fold, operation for operation.
+    let horner = |c: &[f64]| {
+        let mut t = format!("{:?}", c[c.len() - 1]);
+        for ci in c[..c.len() - 1].iter().rev() {
+            t = format!("{ci:?} + r2 * ({t})");
+        }
+        t
+    };
+    format!(
+        "fn r_sincos(x: real) -> vec2<real> {{
+    let k = round(x * {two_over_pi:?});
+    let q = i32(k) & 3;
+    let r = (x - k * {hi:?}) - k * {lo:?};
+    let r2 = r * r;
+    let s = r * ({sin});
+    let c = {cos};
+    let odd = (q & 1) != 0;
+    let a = select(s, c, odd);
+    let b = select(c, s, odd);
+    return vec2<real>(select(a, -a, (q & 2) != 0), select(b, -b, ((q + 1) & 2) != 0));
+}}
+",
+        two_over_pi = core::f64::consts::FRAC_2_PI,
+        hi = math::PIO2_HI,
+        lo = math::PIO2_LO,
+        sin = horner(&math::SIN_TAYLOR),
+        cos = horner(&math::COS_TAYLOR),
+    )
+}
+
 /// The full WGSL source for a precision and capacities.
 pub(super) fn source(precision: GpuPrecision, max_neighbours: u32, max_walls: u32) -> String {
     let math = match precision {
-        GpuPrecision::F32 => F32_MATH,
-        GpuPrecision::F64 => F64_MATH,
+        GpuPrecision::F32 => F32_MATH.to_string(),
+        GpuPrecision::F64 => format!("\nalias real = f64;\n{}{F64_CBRT}", f64_sin_cos()),
     };
     format!(
         "{math}\nconst MAXN: u32 = {max_neighbours}u;\nconst MAXW: u32 = {max_walls}u;\n\
