@@ -63,8 +63,8 @@ pub const COS_TAYLOR: [Real; 9] = [
 /// The sine and cosine of `x` [rad]: x = k pi/2 + r with |r| <= pi/4 (Cody and Waite's
 /// reduction, k rounded to nearest by the 1.5 * 2^52 shift), Taylor polynomials to r^17 and r^16
 /// (truncation below 1e-18), the quadrant k mod 4 as a swap and sign bits. Within 1.2e-16 of the
-/// exact values for |x| < 1.6e6 rad (beyond, k pi/2 is rounded: the error grows as |x| 2^-53),
-/// tested against the standard library. The one definition of a body's rotation on both
+/// standard library's values for |x| < 1.6e6 rad (tested; beyond, k pi/2 is rounded and the
+/// error grows as |x| 2^-53). The one definition of a body's rotation on both
 /// backends: the GPU's f64 kernels evaluate the same polynomial from the same constants
 /// (`backend::gpu::kernels`). Branch-free and without a libm call: 5.5 ns against glibc's
 /// `sincos`, 12-16 ns in a loop and a fifth of a clumped bed's step (docs/performance.md).
