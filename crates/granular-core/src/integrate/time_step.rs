@@ -301,47 +301,54 @@ pub fn coupled_critical_time_step(
         d[c.body][(2, 2)] += weight * c.kr;
         touching[c.body] = true;
     });
-    let mut omega_squared: Real = 0.0;
-    for b in 0..bodies.len() {
-        let (m, inertia) = (bodies.mass[b], bodies.inertia[b]);
-        // The stiffest single contact against a body (k g g^T, |g|^2 in the mass metric
-        // 1 / m + arm^2 / I): a clump's pebble may load either spring at up to its distance from
-        // the centre of mass plus its radius; a centred disk turns only against the shear
-        // spring, at arm r.
-        let mut single: Real = 0.0;
-        for p in bodies.pebbles(b) {
-            let r = particles.pebbles.radius[p];
-            let (kn, ks, offset) = stiffest_single_contact(particles, materials, b, p);
-            let per_inertia = |arm: Real| {
-                if inertia > 0.0 {
-                    arm * arm / inertia
+    // Body by body in parallel (3 x 3 eigenvalues: on one thread 3 % of a corn bed's step); the
+    // largest of the bodies' values is the same whatever order they are compared in.
+    use rayon::prelude::*;
+    let omega_squared = (0..bodies.len())
+        .into_par_iter()
+        .with_min_len(1024)
+        .map(|b| {
+            let (m, inertia) = (bodies.mass[b], bodies.inertia[b]);
+            // The stiffest single contact against a body (k g g^T, |g|^2 in the mass metric
+            // 1 / m + arm^2 / I): a clump's pebble may load either spring at up to its distance
+            // from the centre of mass plus its radius; a centred disk turns only against the
+            // shear spring, at arm r.
+            let mut single: Real = 0.0;
+            for p in bodies.pebbles(b) {
+                let r = particles.pebbles.radius[p];
+                let (kn, ks, offset) = stiffest_single_contact(particles, materials, b, p);
+                let per_inertia = |arm: Real| {
+                    if inertia > 0.0 {
+                        arm * arm / inertia
+                    } else {
+                        0.0
+                    }
+                };
+                let lambda = if offset == 0.0 {
+                    (kn / m).max(ks * (1.0 / m + per_inertia(r)))
                 } else {
-                    0.0
-                }
-            };
-            let lambda = if offset == 0.0 {
-                (kn / m).max(ks * (1.0 / m + per_inertia(r)))
+                    kn.max(ks) * (1.0 / m + per_inertia(offset + r))
+                };
+                single = single.max(2.0 * lambda);
+            }
+            let lambda = if touching[b] {
+                let s = nalgebra::Vector3::new(m, m, inertia).map(|x| {
+                    if x > 0.0 {
+                        1.0 / x.sqrt()
+                    } else {
+                        0.0
+                    }
+                });
+                let scaled = nalgebra::Matrix3::from_diagonal(&s)
+                    * d[b]
+                    * nalgebra::Matrix3::from_diagonal(&s);
+                scaled.symmetric_eigenvalues().max()
             } else {
-                kn.max(ks) * (1.0 / m + per_inertia(offset + r))
+                0.0
             };
-            single = single.max(2.0 * lambda);
-        }
-        let lambda = if touching[b] {
-            let s = nalgebra::Vector3::new(m, m, inertia).map(|x| {
-                if x > 0.0 {
-                    1.0 / x.sqrt()
-                } else {
-                    0.0
-                }
-            });
-            let scaled =
-                nalgebra::Matrix3::from_diagonal(&s) * d[b] * nalgebra::Matrix3::from_diagonal(&s);
-            scaled.symmetric_eigenvalues().max()
-        } else {
-            0.0
-        };
-        omega_squared = omega_squared.max(lambda.max(single));
-    }
+            lambda.max(single)
+        })
+        .reduce(|| 0.0, Real::max);
     if omega_squared > 0.0 {
         2.0 / omega_squared.sqrt() * exact_dashpot_factor(materials)
     } else {
