@@ -360,28 +360,20 @@ fn blade_run_compares_with_the_soil_mechanics_predictions() {
     // A scenario file without --run-dir is refused (exit 2).
     let o = run(&["compare", "tests/good/tiny_blade.toml"]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    // `granular compare --json` of the run with more flags (exit 0), its JSON.
+    let compare_json = |flags: &[&str]| -> serde_json::Value {
+        let mut args = vec!["compare", out.to_str().unwrap(), "--json"];
+        args.extend_from_slice(flags);
+        let o = run(&args);
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+        serde_json::from_slice(&o.stdout).unwrap()
+    };
     // --depth evaluates the theories at another h: Coulomb's draft scales with h^2 (c = q = 0).
-    let o = run(&[
-        "compare",
-        out.to_str().unwrap(),
-        "--json",
-        "--depth",
-        "0.04",
-    ]);
-    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
-    let deeper: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let deeper = compare_json(&["--depth", "0.04"]);
     let ratio = deeper["predictions"][0]["Fx"].as_f64().unwrap() / coulomb;
     assert!((ratio - 4.0).abs() < 1e-9, "{ratio}");
     // --cohesion: the theories with c, as `granular soil` computes them.
-    let o = run(&[
-        "compare",
-        out.to_str().unwrap(),
-        "--json",
-        "--cohesion",
-        "500",
-    ]);
-    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
-    let cohesive: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let cohesive = compare_json(&["--cohesion", "500"]);
     assert_eq!(cohesive["params"]["cohesion"].as_f64(), Some(500.0));
     let soil = soil_of_tiny_blade("coulomb", &["--cohesion", "500"]);
     let with_c = cohesive["predictions"][0]["Fx"].as_f64().unwrap();
