@@ -328,6 +328,21 @@ fn thesis_run_matrix_is_shipped() {
                 ] {
                     assert!(s.contains(&want), "{}: lacks {want}", f.display());
                 }
+                // The box (generate.py's blade_box_length): the far wall at least 3 h beyond
+                // the tip's last position (0.3 m + 0.4 m of travel), where the passive zone
+                // reaches ~1.6 h; at least 1.3 m, at most the rig's 2.2 m.
+                let length: f64 = s
+                    .split("hi = [")
+                    .nth(1)
+                    .and_then(|r| r.split(',').next())
+                    .and_then(|v| v.trim().parse().ok())
+                    .unwrap_or_else(|| panic!("{}: no box", f.display()));
+                let h_m = h as f64 / 1000.0;
+                assert!(
+                    length >= (0.7 + 3.0 * h_m).max(1.3) - 1e-9 && length <= 2.2,
+                    "{}: box {length} m for h {h_m} m",
+                    f.display()
+                );
                 let (speed, cut) = if suffix.is_empty() {
                     ("0.01", "duration = 40.0")
                 } else {

@@ -200,8 +200,9 @@ fn a_bed_is_shared_by_another_blade_and_refused_by_another_scenario() {
     assert!(err.contains("damaged") && err.contains("box.bed"), "{err}");
 }
 
-/// The shipped blade cases of a material share one bed: every rake, depth and the
-/// constant-depth mode have the same key (they differ only after the fill), the other grain not.
+/// The shipped blade cases of a material in one box share one bed: every rake, the depths of
+/// that box and the constant-depth mode have the same key (they differ only after the fill); a
+/// longer box (deeper cuts) and the other grain have their own.
 #[test]
 fn the_thesis_blade_cases_of_a_material_share_one_bed() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/thesis");
@@ -217,11 +218,15 @@ fn the_thesis_blade_cases_of_a_material_share_one_bed() {
     let corn = key("blade_corn_a90_h200.toml");
     for other in [
         "blade_corn_a60_h100.toml",
-        "blade_corn_a70_h350.toml",
-        "blade_corn_a90_h300_constant_depth.toml",
+        "blade_corn_a70_h150.toml",
+        "blade_corn_a90_h200_constant_depth.toml",
     ] {
         assert_eq!(key(other), corn, "{other} shares the corn bed");
     }
+    let deep = key("blade_corn_a70_h350.toml");
+    assert_eq!(key("blade_corn_a90_h350_constant_depth.toml"), deep);
+    assert_ne!(deep.0, corn.0, "a longer box is another bed file");
+    assert_ne!(deep.1, corn.1, "and another key");
     let wheat = key("blade_wheat_a90_h200.toml");
     assert_ne!(wheat.0, corn.0);
     assert_ne!(wheat.1, corn.1);
