@@ -313,7 +313,7 @@ fn bucket_run_analyses_and_compares_with_app_g() {
         &file,
         src.replace(
             "[output]",
-            "[compare]\nphi_deg = 23.6\ndelta_deg = 14.3\nbulk_density = 778.0\n\n[output]",
+            "[compare]\nphi_deg = 23.6\ndelta_deg = 14.3\nbulk_density = 778.0\n\n[output]\nframe_every = 500",
         ),
     )
     .unwrap();
@@ -339,6 +339,43 @@ fn bucket_run_analyses_and_compares_with_app_g() {
             - (0.22 * 0.22 - 0.06f64.powi(2) * (1.0 - std::f64::consts::FRAC_PI_4)))
             .abs()
             < 1e-12
+    );
+    // The fill over the drag, at the frames: the last frame is the final state, so its fill
+    // (the bucket's pose from the series) is the state's to rounding; the drag is far shorter
+    // than two bucket lengths, and the summary says so.
+    let over = &s["fill_over_travel"];
+    assert!(over["frames"].as_u64().unwrap() >= 3, "{over}");
+    let fill_csv = out.join("analysis/fill.csv");
+    let (total, reduced) = (
+        column(&fill_csv, "total_percent"),
+        column(&fill_csv, "reduced_percent"),
+    );
+    for (got, want) in [
+        (
+            *total.last().unwrap(),
+            fill["total_percent"].as_f64().unwrap(),
+        ),
+        (
+            *reduced.last().unwrap(),
+            fill["reduced_percent"].as_f64().unwrap(),
+        ),
+    ] {
+        assert!(
+            (got - want).abs() <= 1e-9 * want.abs().max(1.0),
+            "{got} vs {want}"
+        );
+    }
+    let travel = column(&fill_csv, "travel");
+    assert!(
+        travel.windows(2).all(|w| w[1] >= w[0]) && travel[0] < 1e-12,
+        "{travel:?}"
+    );
+    assert!(over.get("two_lengths").is_none(), "{over}");
+    assert!(
+        skipped
+            .iter()
+            .any(|x| x.as_str().unwrap().contains("fill at two bucket lengths")),
+        "{s}"
     );
     // The drag's energy: the shares close, the tool work is the boundary work.
     let e = &s["energy"];

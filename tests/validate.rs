@@ -218,6 +218,17 @@ fn stored_results_are_read_back_and_held_against_the_thesis() {
         &json!({"complete": false}).to_string(),
     );
 
+    // Buckets: the fill at two bucket lengths from the analysis (beta 0), and an analysis
+    // without it (beta 20: an older analysis or a short run).
+    fake_run(
+        &results,
+        "bucket_corn_b0_w138p3",
+        json!({"fill_over_travel": {"two_lengths": {"reduced_percent": 30.0},
+               "two_lengths_travel": 0.44}}),
+        1.0,
+    );
+    fake_run(&results, "bucket_corn_b20_w138p3", json!({}), 1.0);
+
     let src = Sources {
         results: &results,
         scenarios: &r.join("scenarios/thesis"),
@@ -344,6 +355,18 @@ fn stored_results_are_read_back_and_held_against_the_thesis() {
     assert!(c.evidence.contains("not of the case"), "{c:?}");
     let c = is("bucket_corn_b10_w138p3: the tooth", Status::Missing, None);
     assert!(c.evidence.contains("has not finished"), "{c:?}");
+    // 27 % +/- 6 at beta 0; the analysis without it is missing, naming the command to redo it.
+    is(
+        "bucket_corn_b0_w138p3: the reduced fill after two bucket lengths",
+        Status::Pass,
+        Some(30.0),
+    );
+    let c = is(
+        "bucket_corn_b20_w138p3: the reduced fill after two bucket lengths",
+        Status::Missing,
+        None,
+    );
+    assert!(c.evidence.contains("granular analyse"), "{c:?}");
     let (pass, fail, missing) = validate::tally(&claims);
     assert_eq!(pass + fail + missing, claims.len());
 }

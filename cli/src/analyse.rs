@@ -107,6 +107,8 @@ pub struct Inputs<'a> {
     pub snapshots: &'a [AnalysisSnapshot],
     /// The final state.
     pub state: &'a State,
+    /// The run's frames (the bucket's fill over travel is measured on them).
+    pub frames: &'a [Frame],
 }
 
 struct Ctx<'a> {
@@ -239,6 +241,10 @@ pub fn write_all(dir: &Path, inp: &Inputs) -> Result<Option<Value>, String> {
                 r.spec.bed_solid_fraction,
             )
             .map_err(|e| e.to_string())?;
+            out.insert(
+                "fill_over_travel".into(),
+                fill_over_travel(&mut c, &r, &g, tool_body, &step, &travel, i0)?,
+            );
             out.insert(
                 "fill".into(),
                 json!({
@@ -927,6 +933,138 @@ fn bvr(c: &mut Ctx, r: &Resolved, dx: &[f64], dy: &[f64], i0: usize) -> Result<V
     }
 }
 
+/// The bucket's fill at each frame of the drag (`fill.csv`, `fill.png`, Fig. 6.24's curves) and
+/// at two bucket lengths of travel (Sec. 6.4), interpolated between the two frames round it. The
+/// bucket only translates (its arm is vertical), so its pose at a frame is the final one moved
+/// back by the displacement it made since (from the series, between its rows); a grain's pebbles
+/// count with its clump's area, as in `rig::analysis::bucket_fill`.
+#[allow(clippy::too_many_arguments)]
+fn fill_over_travel(
+    c: &mut Ctx,
+    r: &Resolved,
+    g: &rig::geometry::BucketGeometry,
+    tool_body: usize,
+    step: &[f64],
+    travel: &[f64],
+    i0: usize,
+) -> Result<Value, String> {
+    let st = c.inp.state;
+    let (Some(dx), Some(dy)) = (
+        c.col(&format!("{}.dx", r.tool)),
+        c.col(&format!("{}.dy", r.tool)),
+    ) else {
+        return Err(format!("series.csv has no displacement of {}", r.tool));
+    };
+    let d_final = displacement_of(st, &r.tool).unwrap_or_default();
+    let pos_final = st.walls.bodies[tool_body].pos;
+    let scales: std::collections::HashMap<u64, f64> = st
+        .particles
+        .bodies
+        .id
+        .iter()
+        .copied()
+        .zip(ra::clump_area_scales(st))
+        .collect();
+    let start = step.get(i0).copied().unwrap_or(0.0);
+    let at = |col: &[f64], s: f64| -> f64 { interpolate(step, col, s) };
+    let beta = crate::build::rig_tilt(c.inp.s);
+    let repose = r.spec.repose_deg.to_radians();
+    let mut rows = Vec::new();
+    for f in c.inp.frames.iter().filter(|f| f.step as f64 >= start) {
+        let s = f.step as f64;
+        let (x, y) = (at(&dx, s), at(&dy, s));
+        let pose = pos_final + Vec2::new(x - d_final.x, y - d_final.y);
+        let mut disks = Vec::with_capacity(f.radius.len());
+        for i in 0..f.radius.len() {
+            let scale = *scales.get(&f.body_id[i]).ok_or_else(|| {
+                format!(
+                    "frame {}: body {} is not in the final state (grains removed during the drag)",
+                    f.index, f.body_id[i]
+                )
+            })?;
+            let centre = Vec2::new(f.position[2 * i], f.position[2 * i + 1]);
+            disks.push((centre, f.radius[i], scale));
+        }
+        let fill = ra::fill_of_disks(
+            disks,
+            &g.at_body_position(pose),
+            beta,
+            repose,
+            r.spec.bed_solid_fraction,
+        )
+        .map_err(|e| e.to_string())?;
+        let travel = (x - at(&dx, start)).abs();
+        rows.push((f.step, travel, fill.total_percent, fill.reduced_percent));
+    }
+    let two = 2.0
+        * scenario::bucket_spec(c.inp.s.buckets.iter().find(|b| b.name == r.tool).unwrap()).length;
+    if rows.is_empty() {
+        c.skipped.push(
+            "fill over travel: the run has no frames of the drag ([output] frame_every)".into(),
+        );
+        return Ok(Value::Null);
+    }
+    let data: Vec<Vec<String>> = rows
+        .iter()
+        .map(|&(s, x, t, red)| vec![s.to_string(), e(x), e(t), e(red)])
+        .collect();
+    let p = c.path("fill.csv");
+    csv(&p, "step,travel,total_percent,reduced_percent", &data)?;
+    let p = c.path("fill.png");
+    let series = |label: &str, k: usize| Series {
+        label: label.into(),
+        points: rows
+            .iter()
+            .map(|row| (row.1 * 1e3, if k == 0 { row.2 } else { row.3 }))
+            .collect(),
+        color: palette(k),
+    };
+    line_plot(
+        &p,
+        "Bucket fill over the drag (at the run's frames)",
+        "displacement of the tool [mm]",
+        "fill [% of the inner area]",
+        &[series("total", 0), series("reduced (repose-limited)", 1)],
+    )
+    .map_err(plot_err)?;
+    let max_travel = travel.iter().copied().fold(0.0, f64::max);
+    let mut out = json!({
+        "frames": rows.len(),
+        "file": "analysis/fill.csv",
+        "two_lengths_travel": two,
+    });
+    match rows.windows(2).find(|w| w[0].1 <= two && two <= w[1].1) {
+        Some(w) => {
+            let u = if w[1].1 > w[0].1 { (two - w[0].1) / (w[1].1 - w[0].1) } else { 0.0 };
+            let lerp = |a: f64, b: f64| a + u * (b - a);
+            out["two_lengths"] = json!({
+                "total_percent": lerp(w[0].2, w[1].2),
+                "reduced_percent": lerp(w[0].3, w[1].3),
+                "between_travels": [w[0].1, w[1].1],
+            });
+        }
+        None => c.skipped.push(format!(
+            "fill at two bucket lengths ({two:.3} m): the frames of the drag span {:.3}-{:.3} m (travel {max_travel:.3} m)",
+            rows[0].1,
+            rows.last().unwrap().1
+        )),
+    }
+    Ok(out)
+}
+
+/// `col` at step `s`, linear between the series rows round it (their end values outside).
+fn interpolate(step: &[f64], col: &[f64], s: f64) -> f64 {
+    match step.iter().position(|&x| x >= s) {
+        None => *col.last().unwrap_or(&0.0),
+        Some(0) => col[0],
+        Some(k) => {
+            let (s0, s1) = (step[k - 1], step[k]);
+            let u = if s1 > s0 { (s - s0) / (s1 - s0) } else { 1.0 };
+            col[k - 1] + u * (col[k] - col[k - 1])
+        }
+    }
+}
+
 /// Bounds of the grains (and a margin).
 fn bounds_of(g: &Grains) -> (f64, f64, f64, f64) {
     let (mut x0, mut x1, mut y0, mut y1) = (
@@ -1511,6 +1649,7 @@ pub fn analyse_dir(dir: &Path) -> Result<(Value, bool), crate::CliError> {
             rows: &p.rows,
             snapshots: &p.analysis,
             state: &state,
+            frames: &p.frames,
         },
     )
     .map_err(|e| CliError::Run(format!("analysis: {e}")))?

@@ -551,6 +551,7 @@ fn finish(sess: &Session, run: &mut Run) -> Result<(), CliError> {
             rows: &p.rows,
             snapshots: &p.analysis,
             state,
+            frames: &p.frames,
         },
     )
     .map_err(|e| CliError::Run(format!("analysis: {e}")))?;

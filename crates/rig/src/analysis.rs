@@ -556,6 +556,39 @@ pub fn bucket_fill(
     repose: Real,
     solid_fraction: Real,
 ) -> Result<Fill> {
+    let p = &state.particles.pebbles;
+    let scales = clump_area_scales(state);
+    let disks = (0..p.len()).map(|i| (p.pos[i], p.radius[i], scales[p.body[i] as usize]));
+    fill_of_disks(disks, geom, beta, repose, solid_fraction)
+}
+
+/// Per body of `state`: its face area over the sum of its pebbles' disk areas (1 for a disk; a
+/// clump's overlapping pebbles count once), the factor that turns a pebble's area into its share
+/// of the grain's.
+pub fn clump_area_scales(state: &State) -> Vec<Real> {
+    let b = &state.particles.bodies;
+    let p = &state.particles.pebbles;
+    let areas = crate::side_friction::face_areas(state);
+    (0..b.len())
+        .map(|k| {
+            let sum: Real = b
+                .pebbles(k)
+                .map(|i| std::f64::consts::PI * p.radius[i].powi(2))
+                .sum();
+            areas[k] / sum
+        })
+        .collect()
+}
+
+/// The bucket fill of a set of pebbles `(centre, radius, area scale)` (as [`bucket_fill`], which
+/// takes them from a state; this from any record of them, e.g. a run's frames).
+pub fn fill_of_disks(
+    disks: impl IntoIterator<Item = (Vec2, Real, Real)>,
+    geom: &BucketGeometry,
+    beta: Real,
+    repose: Real,
+    solid_fraction: Real,
+) -> Result<Fill> {
     if !(solid_fraction > 0.0 && solid_fraction <= 1.0) {
         return Err(RigError::invalid(
             "fill.solid_fraction",
@@ -563,32 +596,19 @@ pub fn bucket_fill(
             "0 < phi <= 1",
         ));
     }
-    let b = &state.particles.bodies;
-    let p = &state.particles.pebbles;
-    let areas = crate::side_friction::face_areas(state);
     let (mut solid, mut reduced) = (0.0, 0.0);
     let ri = geom.spec.inner_radius;
-    for k in 0..b.len() {
-        let range = b.pebbles(k);
-        let sum: Real = range
-            .clone()
-            .map(|i| std::f64::consts::PI * p.radius[i].powi(2))
-            .sum();
-        let scale = areas[k] / sum;
-        for i in range {
-            let (c, r) = (p.pos[i], p.radius[i]);
-            let l = geom.local(c);
-            if l.x + r < -ri
-                || l.x - r > geom.spec.length - ri
-                || l.y + r < -ri
-                || l.y - r > geom.spec.height - ri
-            {
-                continue;
-            }
-            solid += scale * geom.disk_area_in(c, r, 128, |x| geom.inner_interval(x));
-            reduced +=
-                scale * geom.disk_area_in(c, r, 128, |x| geom.reduced_interval(x, beta, repose));
+    for (c, r, scale) in disks {
+        let l = geom.local(c);
+        if l.x + r < -ri
+            || l.x - r > geom.spec.length - ri
+            || l.y + r < -ri
+            || l.y - r > geom.spec.height - ri
+        {
+            continue;
         }
+        solid += scale * geom.disk_area_in(c, r, 128, |x| geom.inner_interval(x));
+        reduced += scale * geom.disk_area_in(c, r, 128, |x| geom.reduced_interval(x, beta, repose));
     }
     let at = geom.inner_area();
     Ok(Fill {

@@ -6,9 +6,8 @@
 use super::stored::{RunDir, Table};
 use super::{Claim, Expect, Measured, Sources, Spec};
 use crate::compare::{dem_mean, soil_params};
-use crate::scenario::{bucket_spec, Scenario};
+use crate::scenario::Scenario;
 use soil_mech::Method;
-use std::path::Path;
 
 const BLADE: &str = "Blade in corn, 10 mm/s (Ch. 5)";
 const CONSTANT: &str = "Blade at constant depth (Sec. 5.3)";
@@ -17,19 +16,18 @@ const BUCKET: &str = "Bucket in corn, Wb 138.3 N (Ch. 6)";
 
 /// The travel over which the bucket's part shares are taken [m] ("up to 400 mm").
 const PART_TRAVEL: f64 = 0.4;
-/// How close a run's travel must be to two bucket lengths for its final fill to count.
-const TRAVEL_TOLERANCE: f64 = 0.05;
 
-/// The run directory `dir` of the shipped case `case`, or why it is missing and the command
-/// that makes it (`set`: the keys it is run with). A run of another scenario (its title not the
-/// shipped case's) does not count.
-fn open_dir(src: &Sources, case: &str, dir: &Path, set: &str) -> Result<RunDir, String> {
+/// The run directory of the shipped case `case` under the results, or why it is missing and the
+/// command that makes it. A run of another scenario (its title not the shipped case's) does not
+/// count.
+fn open(src: &Sources, case: &str) -> Result<RunDir, String> {
+    let dir = src.results.join("runs").join(case);
     let make = format!(
-        "granular run {}{set} --out {}",
+        "granular run {} --out {}",
         src.scenarios.join(format!("{case}.toml")).display(),
         dir.display()
     );
-    let run = RunDir::open(dir).map_err(|why| format!("{why}: {make}"))?;
+    let run = RunDir::open(&dir).map_err(|why| format!("{why}: {make}"))?;
     let shipped = shipped(src, case)?;
     if run.scenario.input.title != shipped.input.title {
         return Err(format!(
@@ -53,29 +51,6 @@ fn shipped(src: &Sources, case: &str) -> Result<Scenario, String> {
     })?;
     crate::scenario::parse(&file.display().to_string(), &text)
         .map_err(|e| format!("{}: {e}", file.display()))
-}
-
-/// A bucket case's bucket length [m] and the speed [m/s] its stage "drag" moves it at.
-fn two_lengths_drag(s: &Scenario) -> Option<(f64, f64)> {
-    let bucket = s.buckets.first()?;
-    let drag = s.stages.iter().find(|st| st.name == "drag")?;
-    let v = drag
-        .motion
-        .iter()
-        .find(|m| m.wall == bucket.name)?
-        .velocity?[0];
-    (v > 0.0).then(|| (bucket_spec(bucket).length, v))
-}
-
-/// The run directory of a case under the results.
-fn open(src: &Sources, case: &str) -> Result<RunDir, String> {
-    open_dir(src, case, &src.results.join("runs").join(case), "")
-}
-
-/// As [`open`], for a case run with other keys (`--set`), under its own directory.
-fn open_variant(src: &Sources, case: &str, variant: &str, set: &str) -> Result<RunDir, String> {
-    let dir = src.results.join("runs").join(format!("{case}_{variant}"));
-    open_dir(src, case, &dir, &format!(" --set '{set}'"))
 }
 
 fn blade_case(material: &str, alpha: u32, h_mm: u32) -> String {
@@ -462,35 +437,20 @@ fn bucket_claims(src: &Sources, out: &mut Vec<Claim>) {
         .tolerance_of("a yes or no")
         .judge(m),
     );
-    // Reduced fill after two bucket lengths: a run that stops there (its fill is the final state's).
+    // Reduced fill after two bucket lengths: the analysis's fill over the run's frames, at two
+    // bucket lengths of travel (interpolated between the frames round it).
     for (beta, thesis) in [(0, 27.0), (20, 43.0)] {
         let case = format!("bucket_corn_b{beta}_w138p3");
         let m = (|| {
-            // Two bucket lengths at the drag stage's speed, from the shipped case.
-            let shipped = shipped(src, &case)?;
-            let (length, speed) = two_lengths_drag(&shipped).ok_or_else(|| {
-                format!("{case}: the shipped case has no bucket dragged by its drag stage")
+            let run = open(src, &case)?;
+            let fill = run.analysed("fill_over_travel/two_lengths/reduced_percent").map_err(|e| {
+                format!("{e} (an analysis of an older version, or a run shorter than two bucket lengths: granular analyse {})", run.name())
             })?;
-            let duration = 2.0 * length / speed;
-            let run = open_variant(
-                src,
-                &case,
-                "two_lengths",
-                &format!("stages[drag].duration={duration}"),
-            )?;
-            let t = run.analysis_table("forces.csv")?;
-            let travel = t.column("travel")?.into_iter().fold(0.0, f64::max);
-            if (travel / (2.0 * length) - 1.0).abs() > TRAVEL_TOLERANCE {
-                return Err(format!(
-                    "{}: the run's travel is {travel:.3} m, not two bucket lengths ({:.3} m)",
-                    run.name(),
-                    2.0 * length
-                ));
-            }
+            let travel = run.analysed("fill_over_travel/two_lengths_travel")?;
             Ok((
-                run.analysed("fill/reduced_percent")?,
+                fill,
                 format!(
-                    "{}/analysis/summary.json: fill.reduced_percent at {travel:.3} m",
+                    "{}/analysis/summary.json: fill_over_travel.two_lengths.reduced_percent at {travel:.3} m (fill.csv, between the frames round it)",
                     run.name()
                 ),
             ))
