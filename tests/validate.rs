@@ -369,4 +369,16 @@ fn stored_results_are_read_back_and_held_against_the_thesis() {
     assert!(c.evidence.contains("granular analyse"), "{c:?}");
     let (pass, fail, missing) = validate::tally(&claims);
     assert_eq!(pass + fail + missing, claims.len());
+    // A run of an older version of the case (another box) is not the case's, though its title is.
+    let file = results.join("runs/bucket_corn_b0_w138p3/scenario.toml");
+    let older = std::fs::read_to_string(&file).unwrap();
+    assert!(older.contains("hi = [2.2, 1.2]"));
+    write(&file, &older.replace("hi = [2.2, 1.2]", "hi = [2.0, 1.2]"));
+    let claims = validate::run_claims::claims(&src);
+    let c = find(
+        &claims,
+        "bucket_corn_b0_w138p3: the reduced fill after two bucket lengths",
+    );
+    assert_eq!(c.status, Status::Missing, "{c:?}");
+    assert!(c.evidence.contains("older or edited version"), "{c:?}");
 }

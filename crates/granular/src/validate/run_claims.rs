@@ -37,7 +37,25 @@ fn open(src: &Sources, case: &str) -> Result<RunDir, String> {
             shipped.input.title
         ));
     }
+    if physics_of(&run.scenario) != physics_of(&shipped) {
+        return Err(format!(
+            "{} holds a run of an older or edited version of \"{}\" (its scenario.toml differs from {} beyond threads, output and the stored bed): {make}",
+            dir.display(),
+            shipped.input.title,
+            src.scenarios.join(format!("{case}.toml")).display()
+        ));
+    }
     Ok(run)
+}
+
+/// A scenario as far as it shapes a run's results: not its thread count, its output or where
+/// its stored bed lies (a run from the bed ends as the run that made it).
+fn physics_of(s: &Scenario) -> Scenario {
+    let mut k = s.clone();
+    k.simulation.threads = 0;
+    k.output = Default::default();
+    k.bed = None;
+    k
 }
 
 /// The shipped scenario of a case.
