@@ -371,6 +371,15 @@ fn bucket_run_analyses_and_compares_with_app_g() {
         "{travel:?}"
     );
     assert!(over.get("two_lengths").is_none(), "{over}");
+    // Full where the total fill first reaches 100 %, if it does.
+    match over.get("full_at_travel") {
+        Some(x) => {
+            let x = x.as_f64().unwrap();
+            let k = total.iter().position(|&t| t >= 100.0).unwrap();
+            assert!(k > 0 && travel[k - 1] <= x && x <= travel[k], "{over}");
+        }
+        None => assert!(total.iter().all(|&t| t < 100.0), "{total:?}"),
+    }
     assert!(
         skipped
             .iter()

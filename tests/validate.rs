@@ -224,7 +224,7 @@ fn stored_results_are_read_back_and_held_against_the_thesis() {
         &results,
         "bucket_corn_b0_w138p3",
         json!({"fill_over_travel": {"two_lengths": {"reduced_percent": 30.0},
-               "two_lengths_travel": 0.44}}),
+               "two_lengths_travel": 0.44, "full_at_bucket_lengths": 1.9}}),
         1.0,
     );
     fake_run(&results, "bucket_corn_b20_w138p3", json!({}), 1.0);
@@ -360,6 +360,12 @@ fn stored_results_are_read_back_and_held_against_the_thesis() {
         "bucket_corn_b0_w138p3: the reduced fill after two bucket lengths",
         Status::Pass,
         Some(30.0),
+    );
+    // Full at 1.9 bucket lengths, against 2.25 +/- 0.25.
+    is(
+        "bucket_corn_b0_w138p3: the bucket is full",
+        Status::Fail,
+        Some(1.9),
     );
     let c = is(
         "bucket_corn_b20_w138p3: the reduced fill after two bucket lengths",

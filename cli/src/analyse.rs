@@ -1033,6 +1033,14 @@ fn fill_over_travel(
         "file": "analysis/fill.csv",
         "two_lengths_travel": two,
     });
+    // Where the bucket is first full (total fill 100 %), between the frames round it (Sec. 6.4:
+    // at 2.25 bucket lengths in corn at beta 0).
+    if let Some(w) = rows.windows(2).find(|w| w[0].2 < 100.0 && w[1].2 >= 100.0) {
+        let u = (100.0 - w[0].2) / (w[1].2 - w[0].2);
+        let at = w[0].1 + u * (w[1].1 - w[0].1);
+        out["full_at_travel"] = json!(at);
+        out["full_at_bucket_lengths"] = json!(2.0 * at / two);
+    }
     match rows.windows(2).find(|w| w[0].1 <= two && two <= w[1].1) {
         Some(w) => {
             let u = if w[1].1 > w[0].1 { (two - w[0].1) / (w[1].1 - w[0].1) } else { 0.0 };

@@ -455,6 +455,23 @@ fn bucket_claims(src: &Sources, out: &mut Vec<Claim>) {
         .tolerance_of("a yes or no")
         .judge(m),
     );
+    // Full (total fill 100 %) at 2.25 bucket lengths in corn at beta 0.
+    let case = "bucket_corn_b0_w138p3";
+    out.push(
+        Spec::new(
+            BUCKET,
+            format!("{case}: the bucket is full (total fill 100 %) after 2.25 bucket lengths"),
+            "Sec. 6.4",
+            Expect::Near(2.25, 0.25),
+            "bucket lengths",
+        )
+        .tolerance_of("the project's: a tenth of it, a fill scatter of about +/- 6 %")
+        .judge(analysed(
+            &open(src, case),
+            "fill_over_travel/full_at_bucket_lengths",
+            1.0,
+        )),
+    );
     // Reduced fill after two bucket lengths: the analysis's fill over the run's frames, at two
     // bucket lengths of travel (interpolated between the frames round it).
     for (beta, thesis) in [(0, 27.0), (20, 43.0)] {
