@@ -18,8 +18,8 @@ const BUCKET: &str = "Bucket in corn, Wb 138.3 N (Ch. 6)";
 const PART_TRAVEL: f64 = 0.4;
 
 /// The run directory of the shipped case `case` under the results, or why it is missing and the
-/// command that makes it. A run of another scenario (its title not the shipped case's) does not
-/// count.
+/// command that makes it. A run of another scenario (its title, or anything of
+/// [`physics_of`], not the shipped case's) does not count.
 fn open(src: &Sources, case: &str) -> Result<RunDir, String> {
     let dir = src.results.join("runs").join(case);
     let make = format!(
