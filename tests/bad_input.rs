@@ -153,6 +153,7 @@ fn bad_parameters_and_walls_are_named() {
         direction: 0.5,
         relaxation: 0.5,
         max_speed: 0.1,
+        velocity_memory: 0.0,
     };
     let motion = WallMotion {
         y: DofMode::Servo(servo),
@@ -160,6 +161,17 @@ fn bad_parameters_and_walls_are_named() {
     };
     assert!(err_of(state.walls.add_body("lid", Vec2::zeros(), motion))
         .contains("walls[lid].servo.direction = 0.5 is invalid: expected +1 or -1"));
+    let memory = Servo {
+        direction: -1.0,
+        velocity_memory: 1.0,
+        ..servo
+    };
+    let motion = WallMotion {
+        y: DofMode::Servo(memory),
+        ..WallMotion::fixed()
+    };
+    assert!(err_of(state.walls.add_body("lid", Vec2::zeros(), motion))
+        .contains("walls[lid].servo.velocity_memory = 1 is invalid: expected 0 <= m < 1"));
     let motion = WallMotion {
         profile: VelocityProfile::PiecewiseLinear(vec![[0.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]]),
         ..WallMotion::fixed()

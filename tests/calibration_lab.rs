@@ -249,13 +249,28 @@ fn shear_on_steel_is_bounded_by_the_grain_steel_friction() {
 
 /// Grain on grain, the peak of a frictional packing lies above the particles' own friction
 /// angle (atan 0.1 = 5.7 deg: interlocking) and below 45 deg, on the shear plane's normal
-/// stress, which exceeds the lid's.
+/// stress, which exceeds the lid's. The lid's servo (velocity memory 0.9) holds its stress within
+/// 1 % through the shear (the 0.5 mm moving mean; the bound), where PFC's servo without
+/// memory lags the dilating sample by more.
 #[test]
 fn shear_box_peak_of_a_frictional_packing() {
     let mut m = material_of(&small_corn());
     m.shear_box.length = 0.15;
     m.shear_box.height = 0.08;
     let (t, run) = shear_box::shear_test(&m, 2000.0, false, 0.15).unwrap();
+    let mut pfc = m.clone();
+    pfc.shear_box.lid_memory = 0.0;
+    let (t_pfc, _) = shear_box::shear_test(&pfc, 2000.0, false, 0.15).unwrap();
+    println!(
+        "servo's departure: {:.3} % (rows {:.3} %) with memory {}, {:.3} % (rows {:.3} %) without",
+        100.0 * t.servo_max_error,
+        100.0 * t.servo_max_raw_error,
+        m.shear_box.lid_memory,
+        100.0 * t_pfc.servo_max_error,
+        100.0 * t_pfc.servo_max_raw_error
+    );
+    assert!(t.servo_max_error < 0.01, "{}", t.servo_max_error);
+    assert!(t.servo_max_error < t_pfc.servo_max_error);
     println!(
         "peak {:.1} Pa at {:.2} mm on {:.1} Pa: {:.2} deg",
         t.peak_shear_stress,
@@ -490,6 +505,7 @@ fn bad_lab_input_exits_2_naming_the_key() {
         ("[targets]\nfriction = 26.4\n", "targets.friction: unknown quantity \"friction\""),
         ("[repose]\nseeds = []\n", "repose.seeds: [] is invalid: expected at least one seed"),
         ("[shear_box]\nspeed = nan\n", "shear_box.speed: NaN is invalid: expected a speed [m/s] > 0"),
+        ("[shear_box]\nlid_memory = 1.0\n", "shear_box.lid_memory: 1 is invalid: expected 0 <= lid_memory < 1"),
         ("[targets]\nfriction_angle = 75.0\n[fit]\nfree = [\"friction\"]\n", "targets.friction_angle: 75 is out of reach of the fit: expected an angle between 0 and 60 deg"),
         ("[fit]\nfree = [\"kn\"]\n", "fit.free[0]: fitting Kn needs targets.confined_modulus = a value"),
         ("[targets]\nrepose_angle = 27.0\n[fit]\nfree = [\"rolling_friction\", \"local_damping\"]\n", "fit.free[1]: LocalDamping and RollingFriction are both fitted against repose_angle: expected one of them"),

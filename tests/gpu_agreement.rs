@@ -151,7 +151,8 @@ fn gpu_runs_are_deterministic_and_survive_a_round_trip_through_the_host() {
 }
 
 /// A servo-controlled lid (the shear box's and oedometer's wall) on every backend: the GPU's
-/// wall stage (reduced contact stiffness, servo gain, clamped speed) follows the CPU's - to
+/// wall stage (reduced contact stiffness, servo gain and velocity memory 0.5, clamped speed)
+/// follows the CPU's - to
 /// round-off in f64 (1e-6), within 2 % in f32 (whose bed rearranges differently under the
 /// lid: 0.8 % in height measured) - and holds the target stress within 5 %. The full case
 /// runs the lid for 20,000 steps, the short one (the GPU's in CI) for 12,000; each GPU run is
@@ -162,7 +163,7 @@ fn gpu_servo_lid_follows_the_cpu() {
     bed.params.time_step = TimeStep::Fixed(2e-5);
     let mut state = run_cpu(&bed, 1, 20_000);
     let target = 2000.0;
-    add_servo_lid(&mut state, 0.08, target);
+    add_servo_lid(&mut state, 0.08, target, 0.5);
     let mut results = Vec::new();
     for (backend, size) in sized_backends().iter_mut() {
         let name = label(backend.as_ref(), *size);

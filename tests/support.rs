@@ -262,9 +262,9 @@ pub fn run_cpu(state: &State, threads: usize, steps: u64) -> State {
 }
 
 /// Lays a servo-controlled lid (body "lid", part "plate", unit thickness) across a box of width
-/// `width` just above the top of the bed, pressing down with `target` Pa; gravity is switched
-/// off so that the lid alone loads the bed.
-pub fn add_servo_lid(state: &mut State, width: f64, target: f64) {
+/// `width` just above the top of the bed, pressing down with `target` Pa (the servo's
+/// `velocity_memory` as given); gravity is switched off so that the lid alone loads the bed.
+pub fn add_servo_lid(state: &mut State, width: f64, target: f64, velocity_memory: f64) {
     state.params.gravity = Vec2::zeros();
     let p = &state.particles.pebbles;
     let top = (0..p.len())
@@ -278,6 +278,7 @@ pub fn add_servo_lid(state: &mut State, width: f64, target: f64) {
         direction: -1.0,
         relaxation: 0.5,
         max_speed: 0.2,
+        velocity_memory,
     };
     let motion = WallMotion {
         y: DofMode::Servo(servo),

@@ -124,7 +124,7 @@ fn servo_wall_holds_its_target_stress() {
     );
     let mut state = run_cpu(&state, 1, 40_000);
     let target = 2000.0;
-    add_servo_lid(&mut state, 0.1, target);
+    add_servo_lid(&mut state, 0.1, target, 0.0);
     let s = run_cpu(&state, 1, 120_000);
     let lid = &s.walls.bodies[1];
     let stress = -lid.force.y / (0.1 * 1.0);

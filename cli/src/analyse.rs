@@ -243,7 +243,15 @@ pub fn write_all(dir: &Path, inp: &Inputs) -> Result<Option<Value>, String> {
             .map_err(|e| e.to_string())?;
             out.insert(
                 "fill_over_travel".into(),
-                fill_over_travel(&mut c, &r, &g, tool_body, &step, &travel, i0)?,
+                fill_over_travel(
+                    &mut c,
+                    &r,
+                    (&g, scenario::bucket_spec(b).length),
+                    tool_body,
+                    [&step, &dx, &dy],
+                    &travel,
+                    i0,
+                )?,
             );
             out.insert(
                 "fill".into(),
@@ -938,23 +946,16 @@ fn bvr(c: &mut Ctx, r: &Resolved, dx: &[f64], dy: &[f64], i0: usize) -> Result<V
 /// bucket only translates (its arm is vertical), so its pose at a frame is the final one moved
 /// back by the displacement it made since (from the series, between its rows); a grain's pebbles
 /// count with its clump's area, as in `rig::analysis::bucket_fill`.
-#[allow(clippy::too_many_arguments)]
 fn fill_over_travel(
     c: &mut Ctx,
     r: &Resolved,
-    g: &rig::geometry::BucketGeometry,
+    (g, length): (&rig::geometry::BucketGeometry, f64),
     tool_body: usize,
-    step: &[f64],
+    [step, dx, dy]: [&[f64]; 3],
     travel: &[f64],
     i0: usize,
 ) -> Result<Value, String> {
     let st = c.inp.state;
-    let (Some(dx), Some(dy)) = (
-        c.col(&format!("{}.dx", r.tool)),
-        c.col(&format!("{}.dy", r.tool)),
-    ) else {
-        return Err(format!("series.csv has no displacement of {}", r.tool));
-    };
     let d_final = displacement_of(st, &r.tool).unwrap_or_default();
     let pos_final = st.walls.bodies[tool_body].pos;
     let scales: std::collections::HashMap<u64, f64> = st
@@ -972,7 +973,7 @@ fn fill_over_travel(
     let mut rows = Vec::new();
     for f in c.inp.frames.iter().filter(|f| f.step as f64 >= start) {
         let s = f.step as f64;
-        let (x, y) = (at(&dx, s), at(&dy, s));
+        let (x, y) = (at(dx, s), at(dy, s));
         let pose = pos_final + Vec2::new(x - d_final.x, y - d_final.y);
         let mut disks = Vec::with_capacity(f.radius.len());
         for i in 0..f.radius.len() {
@@ -993,11 +994,10 @@ fn fill_over_travel(
             r.spec.bed_solid_fraction,
         )
         .map_err(|e| e.to_string())?;
-        let travel = (x - at(&dx, start)).abs();
+        let travel = (x - at(dx, start)).abs();
         rows.push((f.step, travel, fill.total_percent, fill.reduced_percent));
     }
-    let two = 2.0
-        * scenario::bucket_spec(c.inp.s.buckets.iter().find(|b| b.name == r.tool).unwrap()).length;
+    let two = 2.0 * length;
     if rows.is_empty() {
         c.skipped.push(
             "fill over travel: the run has no frames of the drag ([output] frame_every)".into(),

@@ -359,6 +359,7 @@ pub fn build_state(s: &Scenario) -> std::result::Result<State, BuildError> {
                 direction: sv.direction,
                 relaxation: sv.relaxation,
                 max_speed: sv.max_speed,
+                velocity_memory: sv.velocity_memory,
             });
             match sv.axis {
                 Axis::X => motion.x = servo,

@@ -349,7 +349,8 @@ pub struct WallSpec {
 }
 
 /// `servo = { ... }` of a wall body: PFC's servo, v = G (sigma_target - sigma),
-/// G = relaxation x length x thickness / (sum of contact kn x dt).
+/// G = relaxation x length x thickness / (sum of contact kn x dt), plus `velocity_memory` x the
+/// wall's last velocity (`granular_core::wall::Servo`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ServoSpec {
@@ -366,6 +367,10 @@ pub struct ServoSpec {
     pub relaxation: f64,
     /// Largest speed the servo may command [m/s].
     pub max_speed: f64,
+    /// Fraction of the wall's last velocity carried into the next, 0 <= m < 1 (0: PFC's servo;
+    /// the lag behind a steadily dilating sample falls by 1 - m).
+    #[serde(default)]
+    pub velocity_memory: f64,
 }
 
 fn default_relaxation() -> f64 {

@@ -8,12 +8,25 @@ use crate::wall::{DofMode, Servo, WallSet};
 /// Boundary work of this step per wall body, [x, y] [J].
 pub type WallEnergy = Vec<[Real; 2]>;
 
-fn servo_velocity(servo: &Servo, force_along_axis: Real, stiffness: Real, dt: Real) -> Real {
+/// The servo's new velocity along its axis from the wall's force and velocity `v` along it
+/// ([`Servo`]: PFC's gain, plus the memory of `v`).
+fn servo_velocity(
+    servo: &Servo,
+    force_along_axis: Real,
+    v: Real,
+    stiffness: Real,
+    dt: Real,
+) -> Real {
     // Stress of the wall on the material, compressive positive.
     let stress = force_along_axis * servo.direction / (servo.length * servo.thickness);
     let speed = if stiffness > 0.0 {
         let gain = servo.relaxation * servo.length * servo.thickness / (stiffness * dt);
-        gain * (servo.target_stress - stress)
+        let correction = gain * (servo.target_stress - stress);
+        if servo.velocity_memory == 0.0 {
+            correction // PFC's servo, bit for bit
+        } else {
+            correction + servo.velocity_memory * servo.direction * v
+        }
     } else {
         servo.max_speed
     };
@@ -67,7 +80,7 @@ pub fn wall_stage(
             match mode {
                 DofMode::Prescribed => prescribed[k],
                 DofMode::Free => v + (reaction[k] + b.applied_force[k] + weight[k]) / b.mass * dt,
-                DofMode::Servo(s) => servo_velocity(s, b.force[k], b.contact_stiffness, dt),
+                DofMode::Servo(s) => servo_velocity(s, b.force[k], v, b.contact_stiffness, dt),
             }
         };
         let vx = axis(&b.motion.x, 0, b.vel.x);
@@ -108,4 +121,63 @@ pub fn wall_stage(
     }
     walls.update_world();
     work
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A servo wall (pushing down, direction -1) on a spring of stiffness `k` whose far end, the
+    /// sample's surface, rises at `v_d` (a dilating sample): returns the stress's last departure
+    /// from the target, relative, after `steps`.
+    fn lag_on_a_rising_spring(servo: &Servo, k: Real, v_d: Real, dt: Real, steps: usize) -> Real {
+        let area = servo.length * servo.thickness;
+        // Start on target: the wall compresses the spring by sigma A / k.
+        let (mut surface, mut wall, mut v) = (0.0, -servo.target_stress * area / k, 0.0);
+        let mut stress = servo.target_stress;
+        for _ in 0..steps {
+            // The wall's force on itself along y: the spring pushes it up.
+            let force = k * (surface - wall);
+            stress = force / area;
+            v = servo_velocity(servo, -force, v, k, dt);
+            wall += v * dt;
+            surface += v_d * dt;
+        }
+        stress / servo.target_stress - 1.0
+    }
+
+    /// PFC's servo lags a steadily dilating sample by v_d k dt / (alpha A) in stress; with the
+    /// memory m by (1 - m) of that (closed forms of the discrete loop's steady state, to 1e-9),
+    /// and it settles there at relaxation 1 and m = 0.9. The loop is stable for alpha < 2 (1 + m):
+    /// at relaxation 2.05 PFC's servo rings (bounded only by its speed limit) while with m = 0.9
+    /// it settles on its closed form.
+    #[test]
+    fn servo_memory_cuts_the_lag_behind_a_dilating_sample() {
+        let (k, v_d, dt) = (2.0e7, 1.0e-3, 2.0e-5);
+        let servo = |relaxation, velocity_memory| Servo {
+            target_stress: 1000.0,
+            length: 0.375,
+            thickness: 0.2,
+            direction: -1.0,
+            relaxation,
+            max_speed: 0.05,
+            velocity_memory,
+        };
+        let area = 0.375 * 0.2;
+        for (alpha, m) in [(1.0, 0.0), (0.5, 0.0), (1.0, 0.9), (0.5, 0.75), (2.05, 0.9)] {
+            let lag = lag_on_a_rising_spring(&servo(alpha, m), k, v_d, dt, 4000);
+            let closed = (1.0 - m) * v_d * k * dt / (alpha * area) / 1000.0;
+            assert!(
+                (lag - closed).abs() < 1e-9,
+                "alpha {alpha} m {m}: lag {lag} against {closed}"
+            );
+        }
+        let ringing = |alpha: Real| {
+            let s = servo(alpha, 0.0);
+            (3990..4000)
+                .map(|n| lag_on_a_rising_spring(&s, k, v_d, dt, n).abs())
+                .fold(0.0, Real::max)
+        };
+        assert!(ringing(2.05) > 0.1, "alpha 2.05 without memory rings");
+    }
 }

@@ -92,7 +92,13 @@ impl VelocityProfile {
 }
 
 /// A servo on a translational degree of freedom that holds a normal stress on the material
-/// (PFC's servo: v = G (sigma_target - sigma), G = alpha A / (sum kn dt)).
+/// (PFC's servo: v = G (sigma_target - sigma), G = alpha A / (sum kn dt)), optionally with a
+/// memory of its last velocity: v_new = G (sigma_target - sigma) + m v.
+///
+/// A proportional servo lags a material that dilates (or settles) at a steady rate v_d by
+/// v_d / G; the memory m carries the wall's velocity over, so the lag falls to (1 - m) v_d / G
+/// (a leaky integral action). On a spring the loop u' = (1 - alpha + m) u - m u_prev is stable
+/// for 0 < alpha < 2 (1 + m), 0 <= m < 1: memory widens the stable range, never narrows it.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Servo {
     /// Target compressive stress [Pa].
@@ -107,6 +113,9 @@ pub struct Servo {
     pub relaxation: Real,
     /// Largest speed the servo may command [m/s].
     pub max_speed: Real,
+    /// Fraction m of the wall's last velocity along the axis carried into the next
+    /// (0 <= m < 1; 0 is PFC's proportional servo).
+    pub velocity_memory: Real,
 }
 
 impl Servo {
@@ -130,12 +139,88 @@ impl Servo {
                 "0 < alpha <= 1",
             ));
         }
+        if !(self.velocity_memory >= 0.0 && self.velocity_memory < 1.0) {
+            return Err(GranularError::invalid(
+                format!("{name}.velocity_memory"),
+                self.velocity_memory,
+                "0 <= m < 1",
+            ));
+        }
         Ok(())
+    }
+}
+
+/// How a servo is stored (checkpoints, beds): a servo without memory is written exactly as
+/// format 5 wrote every servo, one with memory as a variant of its own appended after, so files
+/// written before the memory read unchanged and a run without it writes the same bytes.
+#[derive(Serialize, Deserialize)]
+enum DofModeStored {
+    Prescribed,
+    Free,
+    Servo(ServoStored),
+    ServoWithMemory(ServoStored, Real),
+}
+
+/// [`Servo`]'s fields but the memory, in their order.
+#[derive(Serialize, Deserialize)]
+struct ServoStored {
+    target_stress: Real,
+    length: Real,
+    thickness: Real,
+    direction: Real,
+    relaxation: Real,
+    max_speed: Real,
+}
+
+impl From<DofMode> for DofModeStored {
+    fn from(mode: DofMode) -> Self {
+        match mode {
+            DofMode::Prescribed => DofModeStored::Prescribed,
+            DofMode::Free => DofModeStored::Free,
+            DofMode::Servo(s) => {
+                let stored = ServoStored {
+                    target_stress: s.target_stress,
+                    length: s.length,
+                    thickness: s.thickness,
+                    direction: s.direction,
+                    relaxation: s.relaxation,
+                    max_speed: s.max_speed,
+                };
+                if s.velocity_memory == 0.0 {
+                    DofModeStored::Servo(stored)
+                } else {
+                    DofModeStored::ServoWithMemory(stored, s.velocity_memory)
+                }
+            }
+        }
+    }
+}
+
+impl From<DofModeStored> for DofMode {
+    fn from(stored: DofModeStored) -> Self {
+        let servo = |s: ServoStored, velocity_memory| {
+            DofMode::Servo(Servo {
+                target_stress: s.target_stress,
+                length: s.length,
+                thickness: s.thickness,
+                direction: s.direction,
+                relaxation: s.relaxation,
+                max_speed: s.max_speed,
+                velocity_memory,
+            })
+        };
+        match stored {
+            DofModeStored::Prescribed => DofMode::Prescribed,
+            DofModeStored::Free => DofMode::Free,
+            DofModeStored::Servo(s) => servo(s, 0.0),
+            DofModeStored::ServoWithMemory(s, m) => servo(s, m),
+        }
     }
 }
 
 /// How one degree of freedom of a wall body moves.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(from = "DofModeStored", into = "DofModeStored")]
 pub enum DofMode {
     /// Follows the velocity profile.
     #[default]
@@ -176,5 +261,45 @@ impl WallMotion {
         matches!(self.x, DofMode::Free)
             || matches!(self.y, DofMode::Free)
             || matches!(self.rotation, DofMode::Free)
+    }
+}
+
+#[cfg(test)]
+mod stored_tests {
+    use super::*;
+
+    fn servo(velocity_memory: Real) -> DofMode {
+        DofMode::Servo(Servo {
+            target_stress: 2000.0,
+            length: 0.375,
+            thickness: 0.2,
+            direction: -1.0,
+            relaxation: 1.0,
+            max_speed: 0.05,
+            velocity_memory,
+        })
+    }
+
+    /// A servo without memory is stored as format 5 stored every servo (variant 2, then its six
+    /// numbers), so older checkpoints and beds read unchanged; one with memory round-trips.
+    #[test]
+    fn a_servo_without_memory_is_stored_as_before() {
+        let bytes = bincode::serialize(&servo(0.0)).unwrap();
+        let mut format5 = 2u32.to_le_bytes().to_vec();
+        for x in [2000.0f64, 0.375, 0.2, -1.0, 1.0, 0.05] {
+            format5.extend(x.to_le_bytes());
+        }
+        assert_eq!(bytes, format5);
+        assert_eq!(
+            bincode::deserialize::<DofMode>(&format5).unwrap(),
+            servo(0.0)
+        );
+        let with = servo(0.9);
+        let back: DofMode = bincode::deserialize(&bincode::serialize(&with).unwrap()).unwrap();
+        assert_eq!(back, with);
+        for mode in [DofMode::Prescribed, DofMode::Free] {
+            let back: DofMode = bincode::deserialize(&bincode::serialize(&mode).unwrap()).unwrap();
+            assert_eq!(back, mode);
+        }
     }
 }

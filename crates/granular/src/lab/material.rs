@@ -211,6 +211,9 @@ pub struct ShearBoxSpec {
     pub displacement: f64,
     /// Shear speed [m/s].
     pub speed: f64,
+    /// The lid servo's velocity memory, 0 <= m < 1 (`granular_core::wall::Servo`): a
+    /// proportional servo lags the dilating sample, the memory cuts that lag by 1 - m.
+    pub lid_memory: f64,
     /// Whether to run the steel variant (the material-steel friction angle).
     pub steel: bool,
 }
@@ -223,6 +226,7 @@ impl Default for ShearBoxSpec {
             normal_stresses: vec![1e3, 2e3, 3e3],
             displacement: 0.018,
             speed: 0.0075,
+            lid_memory: 0.9,
             steel: true,
         }
     }
@@ -611,6 +615,14 @@ impl LabMaterial {
         fits(bp.k("length"), b.length, 8.0)?;
         fits(bp.k("height"), b.height, 4.0)?;
         positive(bp.k("speed"), b.speed, "a speed [m/s]")?;
+        need(
+            (0.0..1.0).contains(&b.lid_memory),
+            bp.k("lid_memory"),
+            format!(
+                "{} is invalid: expected 0 <= lid_memory < 1 (the fraction of the lid's last velocity carried over)",
+                b.lid_memory
+            ),
+        )?;
         positive(bp.k("displacement"), b.displacement, "a displacement [m]")?;
         need(
             b.displacement <= 0.25 * b.length,

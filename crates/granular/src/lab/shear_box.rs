@@ -115,8 +115,9 @@ pub fn scenario(m: &LabMaterial, sigma: f64, steel: bool, porosity: f64) -> Stri
         );
     }
     t += &format!(
-        "\n[[walls]]\nname = \"lid\"\nposition = [{:?}, {lid_y:?}]\nservo = {{ axis = \"y\", target_stress = {sigma:?}, length = {l:?}, direction = -1, relaxation = 1.0, max_speed = {APPROACH_SPEED:?} }}\n  [[walls.elements]]\n  type = \"segment\"\n  part = \"plate\"\n  material = \"steel\"\n  start = [0.0, {lid_y:?}]\n  end = [{l:?}, {lid_y:?}]\n\n",
-        0.5 * l
+        "\n[[walls]]\nname = \"lid\"\nposition = [{:?}, {lid_y:?}]\nservo = {{ axis = \"y\", target_stress = {sigma:?}, length = {l:?}, direction = -1, relaxation = 1.0, max_speed = {APPROACH_SPEED:?}, velocity_memory = {:?} }}\n  [[walls.elements]]\n  type = \"segment\"\n  part = \"plate\"\n  material = \"steel\"\n  start = [0.0, {lid_y:?}]\n  end = [{l:?}, {lid_y:?}]\n\n",
+        0.5 * l,
+        b.lid_memory
     );
     t += &m.rain([[0.0, rain_lo], [l, rain_lo + rain_h]], count, None);
     t += &format!(
@@ -136,7 +137,8 @@ pub fn scenario(m: &LabMaterial, sigma: f64, steel: bool, porosity: f64) -> Stri
 /// The lid's speed limit [m/s] once it rests on the sample (the servo holds the stress during
 /// the shear well below it). Its relaxation is PFC's largest, 1: the lid lags the dilating
 /// sample in proportion to the shear speed over the gain (corn at 1 kPa and 10 mm/s: the lid's
-/// stress departed by up to 1.6 % at PFC's usual 0.5, 1.0 % at 1, 8.9 % at 0.1).
+/// stress departed by up to 1.6 % at PFC's usual 0.5, 1.0 % at 1, 8.9 % at 0.1), and by
+/// 1 - m of that with the servo's memory m (`ShearBoxSpec::lid_memory`).
 const LID_SPEED: f64 = 0.05;
 
 /// Reads the shear curve and its peak off a finished run. At the few kPa of the thesis the

@@ -375,6 +375,7 @@ pub(super) fn pack(
                         s.relaxation,
                         s.max_speed,
                     ]);
+                    r[41 + axis] = s.velocity_memory;
                     2
                 }
             };

@@ -44,6 +44,15 @@ pub(super) fn walls(s: &Scenario) -> Result<(), Invalid> {
                     ),
                 );
             }
+            if !(sv.velocity_memory >= 0.0 && sv.velocity_memory < 1.0) {
+                return bad(
+                    q.k("velocity_memory"),
+                    format!(
+                        "velocity_memory = {} is invalid: expected 0 <= velocity_memory < 1 (the fraction of the wall's last velocity carried over; 1 or more never lets the wall stop)",
+                        sv.velocity_memory
+                    ),
+                );
+            }
         }
         let mut seen = Vec::new();
         for (k, f) in w.free.iter().enumerate() {

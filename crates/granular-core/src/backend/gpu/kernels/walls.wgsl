@@ -7,7 +7,8 @@
 // mass 9, inertia 10, applied force 11-12, applied moment 13, force 14-15, moment 16,
 // contact stiffness 17, displacement 18-19, pose at build 20-22, extent 23, boundary work
 // x 24, y 25 (cumulative), servo x 26-31, servo y 32-37 (target stress, length, thickness,
-// direction, relaxation, max speed), constant profile vx, vy, omega 38-40.
+// direction, relaxation, max speed), constant profile vx, vy, omega 38-40, servo velocity memory
+// x 41, y 42.
 
 var<workgroup> part_shared: array<real, 2u * WG * NQ>;
 var<workgroup> uniform_count: u32;
@@ -88,7 +89,9 @@ fn wall_partial(@builtin(global_invocation_id) gid: vec3<u32>,
     }
 }
 
-fn servo_velocity(s: u32, force_along_axis: real, stiffness: real, dt: real) -> real {
+// The servo's new velocity along its axis (integrate/walls.rs `servo_velocity`): PFC's gain,
+// plus the memory `memory` of the wall's velocity `v` along the axis.
+fn servo_velocity(s: u32, force_along_axis: real, v: real, memory: real, stiffness: real, dt: real) -> real {
     let target_stress = wbody[s];
     let area = wbody[s + 1u] * wbody[s + 2u];
     let direction = wbody[s + 3u];
@@ -97,6 +100,7 @@ fn servo_velocity(s: u32, force_along_axis: real, stiffness: real, dt: real) -> 
     var speed = max_speed;
     if (stiffness > 0.0) {
         speed = wbody[s + 4u] * area / (stiffness * dt) * (target_stress - stress);
+        if (memory != 0.0) { speed += memory * direction * v; }
     }
     return direction * clamp(speed, -max_speed, max_speed);
 }
@@ -207,7 +211,9 @@ fn wall_final(@builtin(local_invocation_id) lid: vec3<u32>) {
                     v_new[axis] = vel[axis]
                         + (-force[axis] + wbody[k + 11u + axis] + weight[axis]) / mass * dt;
                 } else if (mode == 2u) {
-                    v_new[axis] = servo_velocity(k + 26u + 6u * axis, force[axis], stiffness, dt);
+                    v_new[axis] = servo_velocity(
+                        k + 26u + 6u * axis, force[axis], vel[axis], wbody[k + 41u + axis], stiffness, dt,
+                    );
                 }
             }
             var w_new = prescribed.z;
