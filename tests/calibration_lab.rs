@@ -463,6 +463,35 @@ fn calibrate_writes_a_report_the_same_for_any_worker_count() {
         "density, oedometer, 6 shear boxes, 1 heap"
     );
     assert!(!sc.join("calibration.json").exists());
+    // With `shear_box.seeds`, one grain-on-grain sample per seed at each stress (the steel
+    // plate's stays one), each rained from its own seed.
+    let seeded = dir.join("small_corn_seeds.toml");
+    std::fs::write(
+        &seeded,
+        small_corn().replace("speed = 0.02\n", "speed = 0.02\nseeds = [1, 2]\n"),
+    )
+    .unwrap();
+    let sc2 = dir.join("scenarios_seeds");
+    let o = run(&[
+        "calibrate",
+        seeded.to_str().unwrap(),
+        "--out",
+        sc2.to_str().unwrap(),
+        "--scenarios-only",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let names: Vec<String> = std::fs::read_dir(sc2.join("scenarios"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(names.len(), 1 + 1 + 3 * 2 + 3 + 1, "{names:?}");
+    let read = |n: &str| std::fs::read_to_string(sc2.join("scenarios").join(n)).unwrap();
+    let (one, two) = (
+        read("shear_grain_2000_seed1.toml"),
+        read("shear_grain_2000_seed2.toml"),
+    );
+    assert!(one.contains("seed = 1") && two.contains("seed = 2"));
+    assert!(names.contains(&"shear_steel_2000.toml".to_string()));
     // --fit-only without a [fit] section is bad input.
     let o = run(&[
         "calibrate",
@@ -506,6 +535,7 @@ fn bad_lab_input_exits_2_naming_the_key() {
         ("[repose]\nseeds = []\n", "repose.seeds: [] is invalid: expected at least one seed"),
         ("[shear_box]\nspeed = nan\n", "shear_box.speed: NaN is invalid: expected a speed [m/s] > 0"),
         ("[shear_box]\nlid_memory = 1.0\n", "shear_box.lid_memory: 1 is invalid: expected 0 <= lid_memory < 1"),
+        ("[shear_box]\nseeds = [1, 1]\n", "shear_box.seeds[1]: 1 is listed twice: expected distinct seeds"),
         ("[targets]\nfriction_angle = 75.0\n[fit]\nfree = [\"friction\"]\n", "targets.friction_angle: 75 is out of reach of the fit: expected an angle between 0 and 60 deg"),
         ("[fit]\nfree = [\"kn\"]\n", "fit.free[0]: fitting Kn needs targets.confined_modulus = a value"),
         ("[targets]\nrepose_angle = 27.0\n[fit]\nfree = [\"rolling_friction\", \"local_damping\"]\n", "fit.free[1]: LocalDamping and RollingFriction are both fitted against repose_angle: expected one of them"),

@@ -365,15 +365,16 @@ fn details(cal: &Calibration) -> String {
     for r in std::iter::once(&cal.shear).chain(cal.shear_steel.as_ref()) {
         s += &format!(
             "\n## Shear box ({})\n\nEnvelope of the peak shear stress against the normal stress on the shear plane: phi = {:.2} deg, intercept {:.1} Pa. \
-             Secant on the applied (lid's) stress, as BS 1377 and the thesis take it: {:.2} deg (the mean over the stresses). \
+             Secant on the applied (lid's) stress, as BS 1377 and the thesis take it: {:.2} deg (the mean over the tests; {:.2} deg the standard deviation over the samples' seeds of each seed's mean). \
              Servo: the lid's stress (moving mean over 0.5 mm of travel) against its target, and the recorded rows themselves.\n\n\
-             | lid stress [Pa] | on the plane [Pa] | peak shear [Pa] | at [mm] | angle on the plane [deg] | secant on the lid's [deg] | servo error (mean / rows) | grains | consolidated |\n|---|---|---|---|---|---|---|---|---|\n",
-            r.variant, r.friction_angle_deg, r.cohesion, r.secant_angle_deg
+             | lid stress [Pa] | seed | on the plane [Pa] | peak shear [Pa] | at [mm] | angle on the plane [deg] | secant on the lid's [deg] | servo error (mean / rows) | grains | consolidated |\n|---|---|---|---|---|---|---|---|---|---|\n",
+            r.variant, r.friction_angle_deg, r.cohesion, r.secant_angle_deg, r.secant_scatter_deg
         );
         for t in &r.tests {
             s += &format!(
-                "| {:.0} | {:.1} | {:.1} | {:.2} | {:.2} | {:.2} | {:.2} % / {:.2} % | {} | {} |\n",
+                "| {:.0} | {} | {:.1} | {:.1} | {:.2} | {:.2} | {:.2} | {:.2} % / {:.2} % | {} | {} |\n",
                 t.normal_stress,
+                t.seed,
                 t.plane_normal_stress,
                 t.peak_shear_stress,
                 1e3 * t.peak_displacement,
@@ -422,12 +423,17 @@ fn plots(dir: &Path, cal: &Calibration) -> Result<(), String> {
     ))?;
     for r in std::iter::once(&cal.shear).chain(cal.shear_steel.as_ref()) {
         // One curve per normal stress: displacement [mm] against `y` of a curve row.
+        let seeded = r.tests.iter().any(|t| t.seed != r.tests[0].seed);
         let per_test = |y: &dyn Fn(&[f64; 4], f64) -> f64| -> Vec<Series> {
             r.tests
                 .iter()
                 .enumerate()
                 .map(|(k, t)| Series {
-                    label: format!("{:.0} Pa", t.normal_stress),
+                    label: if seeded {
+                        format!("{:.0} Pa, seed {}", t.normal_stress, t.seed)
+                    } else {
+                        format!("{:.0} Pa", t.normal_stress)
+                    },
                     points: t
                         .curve
                         .iter()

@@ -190,11 +190,25 @@ pub fn measure(
         "confined_modulus" => oedometer::oedometer_test(m, porosity)?.0.confined_modulus,
         "friction_angle" | "friction_angle_secant" | "wall_friction_angle" => {
             let steel = quantity == "wall_friction_angle";
-            let tests = m
+            // The suite's samples: one per seed grain on grain, one on the steel plate.
+            let seeds = if steel {
+                vec![m.simulation.seed]
+            } else {
+                m.shear_box.sample_seeds(m.simulation.seed)
+            };
+            let cases: Vec<(f64, u64)> = m
                 .shear_box
                 .normal_stresses
+                .iter()
+                .flat_map(|&s| seeds.iter().map(move |&seed| (s, seed)))
+                .collect();
+            let tests = cases
                 .par_iter()
-                .map(|&s| shear_box::shear_test(m, s, steel, porosity).map(|t| t.0))
+                .map(|&(s, seed)| {
+                    let mut m = m.clone();
+                    m.simulation.seed = seed;
+                    shear_box::shear_test(&m, s, steel, porosity).map(|t| t.0)
+                })
                 .collect::<Result<Vec<_>, _>>()?;
             let r = shear_box::envelope(if steel { "steel" } else { "grain" }, tests)?;
             if quantity == "friction_angle_secant" {

@@ -216,6 +216,20 @@ pub struct ShearBoxSpec {
     pub lid_memory: f64,
     /// Whether to run the steel variant (the material-steel friction angle).
     pub steel: bool,
+    /// Seeds of the grain-on-grain samples, one test per seed at each normal stress (empty: the
+    /// one sample of `simulation.seed`): one sample's secant scatters by about a degree.
+    pub seeds: Vec<u64>,
+}
+
+impl ShearBoxSpec {
+    /// The seeds of the grain-on-grain samples: `seeds`, or `simulation_seed` alone.
+    pub fn sample_seeds(&self, simulation_seed: u64) -> Vec<u64> {
+        if self.seeds.is_empty() {
+            vec![simulation_seed]
+        } else {
+            self.seeds.clone()
+        }
+    }
 }
 
 impl Default for ShearBoxSpec {
@@ -228,6 +242,7 @@ impl Default for ShearBoxSpec {
             speed: 0.0075,
             lid_memory: 0.9,
             steel: true,
+            seeds: Vec::new(),
         }
     }
 }
@@ -624,6 +639,13 @@ impl LabMaterial {
             ),
         )?;
         positive(bp.k("displacement"), b.displacement, "a displacement [m]")?;
+        for (k, seed) in b.seeds.iter().enumerate() {
+            need(
+                !b.seeds[..k].contains(seed),
+                bp.k("seeds").i(k),
+                format!("{seed} is listed twice: expected distinct seeds"),
+            )?;
+        }
         need(
             b.displacement <= 0.25 * b.length,
             bp.k("displacement"),

@@ -62,8 +62,14 @@ pub type Finished<'a> = &'a (dyn Fn(&str, &run::LabRun) + Sync);
 /// One run of the suite after the density test.
 enum Job {
     Oedometer,
-    Shear { sigma: f64, steel: bool },
-    Heap { seed: u64 },
+    Shear {
+        sigma: f64,
+        steel: bool,
+        seed: Option<u64>,
+    },
+    Heap {
+        seed: u64,
+    },
 }
 
 enum Outcome {
@@ -76,11 +82,25 @@ enum Outcome {
 fn job_name(job: &Job) -> String {
     match job {
         Job::Oedometer => "oedometer".into(),
-        Job::Shear { sigma, steel } => {
-            format!("shear_{}_{sigma}", if *steel { "steel" } else { "grain" })
+        Job::Shear { sigma, steel, seed } => {
+            let kind = if *steel { "steel" } else { "grain" };
+            // The seed is named only where the material lists the samples' seeds.
+            match seed {
+                Some(seed) => format!("shear_{kind}_{sigma}_seed{seed}"),
+                None => format!("shear_{kind}_{sigma}"),
+            }
         }
         Job::Heap { seed } => format!("repose_{seed}"),
     }
+}
+
+/// `m` with its sample's seed `seed` (None: its own).
+fn with_seed(m: &LabMaterial, seed: Option<u64>) -> LabMaterial {
+    let mut m = m.clone();
+    if let Some(seed) = seed {
+        m.simulation.seed = seed;
+    }
+    m
 }
 
 /// How many runs [`calibrate`] makes after the density test.
@@ -94,8 +114,16 @@ fn jobs(m: &LabMaterial) -> Vec<Job> {
         if steel && !m.shear_box.steel {
             continue;
         }
+        // The steel plate is one sample: the grains slide on steel, not on one another.
+        let seeds = if steel || m.shear_box.seeds.is_empty() {
+            vec![None]
+        } else {
+            m.shear_box.seeds.iter().copied().map(Some).collect()
+        };
         for &sigma in &m.shear_box.normal_stresses {
-            jobs.push(Job::Shear { sigma, steel });
+            for &seed in &seeds {
+                jobs.push(Job::Shear { sigma, steel, seed });
+            }
         }
     }
     for &seed in &m.repose.seeds {
@@ -112,7 +140,9 @@ pub fn scenarios(m: &LabMaterial, porosity: f64) -> Vec<(String, String)> {
     for job in jobs(m) {
         let text = match job {
             Job::Oedometer => oedometer::scenario(m, porosity),
-            Job::Shear { sigma, steel } => shear_box::scenario(m, sigma, steel, porosity),
+            Job::Shear { sigma, steel, seed } => {
+                shear_box::scenario(&with_seed(m, seed), sigma, steel, porosity)
+            }
             Job::Heap { seed } => repose::scenario(m, seed),
         };
         out.push((job_name(&job), text));
@@ -158,8 +188,9 @@ pub fn calibrate(
                         let (r, run) = oedometer::oedometer_test(&tuned, porosity)?;
                         (Outcome::Oedometer(r), run)
                     }
-                    Job::Shear { sigma, steel } => {
-                        let (r, run) = shear_box::shear_test(&tuned, sigma, steel, porosity)?;
+                    Job::Shear { sigma, steel, seed } => {
+                        let m = with_seed(&tuned, seed);
+                        let (r, run) = shear_box::shear_test(&m, sigma, steel, porosity)?;
                         (Outcome::Shear(steel, r), run)
                     }
                     Job::Heap { seed } => {

@@ -19,6 +19,8 @@ use serde::Serialize;
 pub struct ShearTest {
     /// The lid's target stress [Pa].
     pub normal_stress: f64,
+    /// The seed of the sample.
+    pub seed: u64,
     /// Normal stress on the shear plane at the peak (moving mean) [Pa].
     pub plane_normal_stress: f64,
     /// Peak shear stress (moving mean) [Pa].
@@ -62,6 +64,9 @@ pub struct ShearResult {
     /// The mean over the tests of the secant on the applied normal stress [deg]
     /// ([`ShearTest::nominal_angle_deg`]): the measure the thesis's and BS 1377's angles are.
     pub secant_angle_deg: f64,
+    /// Standard deviation over the samples' seeds of each seed's mean secant [deg] (0 for one
+    /// seed).
+    pub secant_scatter_deg: f64,
 }
 
 /// The shear box's scenario at normal stress `sigma`; `steel`: the lower half a steel plate.
@@ -212,6 +217,7 @@ pub fn measure(m: &LabMaterial, run: &LabRun, sigma: f64, steel: bool) -> Result
         .fold(0.0, f64::max);
     Ok(ShearTest {
         normal_stress: sigma,
+        seed: m.simulation.seed,
         plane_normal_stress: plane_stress,
         peak_shear_stress: peak.0,
         peak_displacement: curve[peak.1][0],
@@ -226,7 +232,7 @@ pub fn measure(m: &LabMaterial, run: &LabRun, sigma: f64, steel: bool) -> Result
     })
 }
 
-/// One test of the envelope.
+/// One test of the envelope, on the sample of `m.simulation.seed`.
 pub fn shear_test(
     m: &LabMaterial,
     sigma: f64,
@@ -247,12 +253,76 @@ pub fn envelope(variant: &str, tests: Vec<ShearTest>) -> Result<ShearResult, Err
     let y: Vec<f64> = tests.iter().map(|t| t.peak_shear_stress).collect();
     let (c, slope) = fit_line(&x, &y)
         .ok_or_else(|| Error::Run("the envelope needs two different normal stresses".into()))?;
-    let secant = tests.iter().map(|t| t.nominal_angle_deg).sum::<f64>() / tests.len() as f64;
+    let mean =
+        |t: &[&ShearTest]| t.iter().map(|t| t.nominal_angle_deg).sum::<f64>() / t.len() as f64;
+    let secant = mean(&tests.iter().collect::<Vec<_>>());
+    let mut seeds: Vec<u64> = tests.iter().map(|t| t.seed).collect();
+    seeds.sort_unstable();
+    seeds.dedup();
+    let per_seed: Vec<f64> = seeds
+        .iter()
+        .map(|&s| mean(&tests.iter().filter(|t| t.seed == s).collect::<Vec<_>>()))
+        .collect();
+    let n = per_seed.len() as f64;
+    let scatter = if per_seed.len() > 1 {
+        let m = per_seed.iter().sum::<f64>() / n;
+        (per_seed.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
+    } else {
+        0.0
+    };
     Ok(ShearResult {
         variant: variant.into(),
         tests,
         friction_angle_deg: slope.atan().to_degrees(),
         cohesion: c,
         secant_angle_deg: secant,
+        secant_scatter_deg: scatter,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn test(normal_stress: f64, seed: u64, secant_deg: f64) -> ShearTest {
+        let peak = normal_stress * secant_deg.to_radians().tan();
+        ShearTest {
+            normal_stress,
+            seed,
+            plane_normal_stress: normal_stress,
+            peak_shear_stress: peak,
+            peak_displacement: 0.005,
+            peak_angle_deg: secant_deg,
+            nominal_angle_deg: secant_deg,
+            servo_max_error: 0.0,
+            servo_max_raw_error: 0.0,
+            consolidated: true,
+            grains: 100,
+            wall_clock_s: 0.0,
+            curve: Vec::new(),
+        }
+    }
+
+    /// Over samples of several seeds the secant is the mean over all tests and its scatter the
+    /// sample standard deviation of each seed's mean (seed 1: 24 and 26, mean 25; seed 2: 27 and
+    /// 29, mean 28: scatter 3 / sqrt 2); points on one line through the origin give its angle.
+    #[test]
+    fn the_secant_scatters_over_the_seeds_means() {
+        let r = envelope(
+            "grain",
+            vec![
+                test(1e3, 1, 24.0),
+                test(2e3, 1, 26.0),
+                test(1e3, 2, 27.0),
+                test(2e3, 2, 29.0),
+            ],
+        )
+        .unwrap();
+        assert!((r.secant_angle_deg - 26.5).abs() < 1e-12);
+        assert!((r.secant_scatter_deg - 3.0 / 2f64.sqrt()).abs() < 1e-12);
+        let one = envelope("grain", vec![test(1e3, 1, 25.0), test(2e3, 1, 25.0)]).unwrap();
+        assert_eq!(one.secant_scatter_deg, 0.0);
+        assert!((one.friction_angle_deg - 25.0).abs() < 1e-9);
+        assert!(one.cohesion.abs() < 1e-9);
+    }
 }
