@@ -113,20 +113,24 @@ pub fn run(args: &CalibrateArgs) -> Result<(), CliError> {
             started.elapsed().as_secs_f64()
         );
     };
-    let m = match &m.fit {
-        Some(spec) => fit(&dir, &m, spec, args.threads)?,
+    let (m, fit_density) = match &m.fit {
+        Some(spec) => fit(&dir, &m, spec, args.threads, &on_finished)?,
         None if args.fit_only => {
             return Err(CliError::Input(format!(
                 "--fit-only: {file} has no [fit] section: expected one (free = [...])"
             )))
         }
-        None => m,
+        None => (m, None),
     };
     if args.fit_only {
         eprintln!("wrote {}", dir.join("fitted.toml").display());
         return Ok(());
     }
-    let cal = lab::calibrate(&m, args.threads, &on_finished)?;
+    // After a fit the suite's samples are the fit's: its density test, not another.
+    let cal = match fit_density {
+        Some(dens) => lab::suite(&m, dens, args.threads, &on_finished)?,
+        None => lab::calibrate(&m, args.threads, &on_finished)?,
+    };
     let errors = done.into_inner().expect("the report lock").1;
     if let Some(e) = errors.first() {
         return Err(CliError::Run(e.clone()));
@@ -145,13 +149,15 @@ pub fn run(args: &CalibrateArgs) -> Result<(), CliError> {
 /// again (without --force) repeats none of them.
 const FIT_MEMO: &str = "fit_memo.json";
 
-/// Runs the fit, writes fit.json and fitted.toml, and returns the fitted material.
+/// Runs the fit, writes fit.json and fitted.toml, and returns the fitted material and the
+/// density test the fit measured at.
 fn fit(
     dir: &Path,
     m: &material::LabMaterial,
     spec: &lab::fit::FitSpec,
     threads: usize,
-) -> Result<material::LabMaterial, CliError> {
+    finished: lab::Finished,
+) -> Result<(material::LabMaterial, Option<lab::density::DensityResult>), CliError> {
     let memo_path = dir.join(FIT_MEMO);
     let mut memo: lab::fit::Memo = match std::fs::read(&memo_path) {
         Ok(bytes) => serde_json::from_slice(&bytes).map_err(|e| {
@@ -175,7 +181,8 @@ fn fit(
             failed = Some(e);
         }
     };
-    let (fitted, results) = lab::fit::fit(m, spec, threads, &mut memo, &mut save)?;
+    let (fitted, results, density) =
+        lab::fit::fit(m, spec, threads, &mut memo, &mut save, finished)?;
     if let Some(e) = failed {
         return Err(CliError::Run(e));
     }
@@ -202,7 +209,7 @@ fn fit(
         .as_bytes(),
     )
     .map_err(CliError::Run)?;
-    Ok(fitted)
+    Ok((fitted, density))
 }
 
 /// Makes the report directory, refusing one with another report unless `force`.

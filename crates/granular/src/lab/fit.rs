@@ -335,16 +335,23 @@ pub fn search_within(
     })
 }
 
+/// What [`fit`] returns: the fitted material, each parameter's result, and the density test
+/// whose particle density the fit measured at (with a `bulk_density` target), which the suite
+/// after it reuses ([`super::suite`]) so that its samples are the fit's.
+pub type FitOutcome = (LabMaterial, Vec<Fitted>, Option<density::DensityResult>);
+
 /// The fit of every free parameter in order on `threads` workers (0: one per core; the runs of
-/// one evaluation side by side, each on one thread); returns the fitted material and each result.
+/// one evaluation side by side, each on one thread); `finished` is told of the density test's
+/// runs.
 pub fn fit(
     m: &LabMaterial,
     spec: &FitSpec,
     threads: usize,
     memo: &mut Memo,
     save: Save,
-) -> Result<(LabMaterial, Vec<Fitted>), Error> {
-    super::workers(threads)?.install(|| fit_in_order(m, spec, memo, save))
+    finished: super::Finished,
+) -> Result<FitOutcome, Error> {
+    super::workers(threads)?.install(|| fit_in_order(m, spec, memo, save, finished))
 }
 
 fn fit_in_order(
@@ -352,7 +359,8 @@ fn fit_in_order(
     spec: &FitSpec,
     memo: &mut Memo,
     save: Save,
-) -> Result<(LabMaterial, Vec<Fitted>), Error> {
+    finished: super::Finished,
+) -> Result<FitOutcome, Error> {
     let target = |q: &str| match m.targets.get(q) {
         Some(Target::Value(v)) => Ok(*v),
         _ => Err(Error::Input(format!(
@@ -361,10 +369,12 @@ fn fit_in_order(
     };
     let mut current = m.clone();
     let mut porosity = density::PACKED_POROSITY;
+    let mut dens = None;
     if let Some(Target::Value(t)) = m.targets.get("bulk_density") {
-        let d = density::density_test(&current, Some(*t), &mut |_, _| {})?;
+        let d = density::density_test(&current, Some(*t), &mut |_, r| finished("density", r))?;
         current.material.density = Some(d.last().particle_density);
         porosity = d.last().porosity;
+        dens = Some(d);
     }
     let mut out = Vec::new();
     for p in Free::ALL {
@@ -383,5 +393,5 @@ fn fit_in_order(
         current = p.set(&current, f.value);
         out.push(f);
     }
-    Ok((current, out))
+    Ok((current, out, dens))
 }

@@ -172,6 +172,17 @@ pub fn calibrate(
     let dens = density::density_test(m, target("bulk_density"), &mut |_, r| {
         finished("density", r)
     })?;
+    suite(m, dens, threads, finished)
+}
+
+/// The suite after the density test `dens` (the one [`calibrate`] makes, or a fit's: its
+/// particle density and porosity size the other tests, so that they are the fit's samples).
+pub fn suite(
+    m: &LabMaterial,
+    dens: density::DensityResult,
+    threads: usize,
+    finished: Finished,
+) -> Result<Calibration, Error> {
     let last = dens.last().clone();
     let mut tuned = m.clone();
     tuned.material.density = Some(last.particle_density);
