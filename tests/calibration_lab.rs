@@ -447,18 +447,24 @@ fn calibrate_writes_a_report_the_same_for_any_worker_count() {
     ]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
     // --scenarios-only writes every test's scenario (each passes check) and runs none.
+    // The names of the scenarios `--scenarios-only` writes for `file` into `out`.
+    let scenarios_only = |file: &std::path::Path, out: &std::path::Path| -> Vec<String> {
+        let o = run(&[
+            "calibrate",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--scenarios-only",
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+        std::fs::read_dir(out.join("scenarios"))
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect()
+    };
     let sc = dir.join("scenarios_only");
-    let o = run(&[
-        "calibrate",
-        file.to_str().unwrap(),
-        "--out",
-        sc.to_str().unwrap(),
-        "--scenarios-only",
-    ]);
-    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
-    let written: Vec<_> = std::fs::read_dir(sc.join("scenarios")).unwrap().collect();
     assert_eq!(
-        written.len(),
+        scenarios_only(&file, &sc).len(),
         1 + 1 + 6 + 1,
         "density, oedometer, 6 shear boxes, 1 heap"
     );
@@ -472,18 +478,7 @@ fn calibrate_writes_a_report_the_same_for_any_worker_count() {
     )
     .unwrap();
     let sc2 = dir.join("scenarios_seeds");
-    let o = run(&[
-        "calibrate",
-        seeded.to_str().unwrap(),
-        "--out",
-        sc2.to_str().unwrap(),
-        "--scenarios-only",
-    ]);
-    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
-    let names: Vec<String> = std::fs::read_dir(sc2.join("scenarios"))
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
+    let names = scenarios_only(&seeded, &sc2);
     assert_eq!(names.len(), 1 + 1 + 3 * 2 + 3 + 1, "{names:?}");
     let read = |n: &str| std::fs::read_to_string(sc2.join("scenarios").join(n)).unwrap();
     let (one, two) = (
