@@ -204,6 +204,7 @@ pub fn measure(
                 .collect();
             let tests = cases
                 .par_iter()
+                .with_max_len(1)
                 .map(|&(s, seed)| {
                     let mut m = m.clone();
                     m.simulation.seed = seed;

@@ -108,8 +108,10 @@ pub fn job_count(m: &LabMaterial) -> usize {
     jobs(m).len()
 }
 
+/// The suite's runs, the costliest kinds first (grain-on-grain shear boxes, then steel, heaps,
+/// the oedometer) so that the last to start are short.
 fn jobs(m: &LabMaterial) -> Vec<Job> {
-    let mut jobs = vec![Job::Oedometer];
+    let mut jobs = Vec::new();
     for steel in [false, true] {
         if steel && !m.shear_box.steel {
             continue;
@@ -129,6 +131,7 @@ fn jobs(m: &LabMaterial) -> Vec<Job> {
     for &seed in &m.repose.seeds {
         jobs.push(Job::Heap { seed });
     }
+    jobs.push(Job::Oedometer);
     jobs
 }
 
@@ -191,7 +194,11 @@ pub fn suite(
     let jobs = jobs(&tuned);
     let outcomes: Vec<Result<Outcome, Error>> = pool.install(|| {
         use rayon::prelude::*;
+        // One job a task, so that an idle worker takes the next job whatever its cost (rayon
+        // would split the list in halves of equal length, not of equal work); the results
+        // keep the jobs' order.
         jobs.par_iter()
+            .with_max_len(1)
             .map(|job| {
                 let name = job_name(job);
                 let (out, run) = match *job {
