@@ -2,7 +2,7 @@
 //! case with another blade (entering the bed later) starts from it; a bed of another scenario,
 //! of another format version, or damaged, is refused with a message naming the file.
 
-use crate::cli_common::scratch;
+use crate::cli_common::{run, scratch, text};
 use granular::run::{load_scenario, Advance, Quiet, Run, BED_MAGIC};
 use std::path::Path;
 
@@ -86,6 +86,43 @@ fn new_run(dir: &Path, name: &str, text: &str) -> Result<Run, granular::Error> {
 fn finish(mut run: Run) -> Run {
     assert_eq!(run.advance(&mut Quiet, None).unwrap(), Advance::Finished);
     run
+}
+
+/// `granular check` counts only the stages after a stored bed, at the bed's time step, times
+/// the step on the bed and says so (it counted the fill again, at the generated sample's step).
+#[test]
+fn check_counts_the_stages_after_a_stored_bed() {
+    let dir = scratch("stored_bed_check");
+    let file = dir.join("a.toml");
+    std::fs::write(&file, case(90.0, 0.4)).unwrap();
+    let f = file.to_str().unwrap();
+    let o = run(&["check", f]);
+    let before = text(&o);
+    assert_eq!(o.status.code(), Some(0), "{before}");
+    assert!(before.contains("not stored yet"), "{before}");
+    assert!(before.contains("steps:      1750 to 5500"), "{before}");
+    let o = run(&[
+        "run",
+        f,
+        "--out",
+        dir.join("out").to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let o = run(&["check", f]);
+    let after = text(&o);
+    assert_eq!(o.status.code(), Some(0), "{after}");
+    assert!(
+        after.contains(
+            "fill: settle to ratio 0.01 (at most 4000 steps) (in the stored bed: not run again)"
+        ),
+        "{after}"
+    );
+    assert!(after.contains("steps:      1500 to 1500"), "{after}");
+    assert!(
+        after.contains("s in the stored bed") && after.contains("timed on the stored bed"),
+        "{after}"
+    );
 }
 
 #[test]

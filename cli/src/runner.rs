@@ -92,6 +92,23 @@ pub fn check(args: &CheckArgs) -> Result<(), CliError> {
     cpu.upload(&state)
         .map_err(|e| CliError::Input(format!("{file}: {e}")))?;
     let dt = cpu.state().map(|s| s.dt).unwrap_or(0.0);
+    // A stored bed: the stages it holds do not run again, and the others step from its settled,
+    // denser state, whose time step is the run's (about half the generated sample's).
+    let (backend, precision) = (s.simulation.backend.name(), s.simulation.precision.name());
+    let bed = granular::run::stored_bed(&s, &file, backend, precision)?;
+    let mut bed_stepper = match &bed {
+        Some((_, bed_state)) => {
+            let mut b = Stepper::new(backend, s.simulation.threads, precision)?;
+            b.upload(bed_state)
+                .map_err(|e| CliError::Input(format!("{file}: {e}")))?;
+            Some(b)
+        }
+        None => None,
+    };
+    let dt_run = bed_stepper
+        .as_ref()
+        .and_then(|b| b.state().map(|s| s.dt))
+        .unwrap_or(dt);
     let n = state.particles.bodies.len();
     let pebbles = state.particles.pebbles.len();
     println!("{file}: ok (format version {})", s.input.version);
@@ -199,10 +216,15 @@ pub fn check(args: &CheckArgs) -> Result<(), CliError> {
             }
         ),
     };
-    println!("  time step:  {dt:.3e} s ({kind})");
+    if bed.is_some() {
+        println!("  time step:  {dt:.3e} s ({kind}); {dt_run:.3e} s in the stored bed");
+    } else {
+        println!("  time step:  {dt:.3e} s ({kind})");
+    }
     let mut lo = 0u64;
     let mut hi = 0u64;
-    for st in &s.stages {
+    for (k, st) in s.stages.iter().enumerate() {
+        let stored = bed.as_ref().is_some_and(|(after, _)| k <= *after);
         let (a, b, what) = match st.kind {
             StageType::Settle => (
                 st.check_every.max(st.min_steps.unwrap_or(0)),
@@ -216,13 +238,18 @@ pub fn check(args: &CheckArgs) -> Result<(), CliError> {
             StageType::Run => {
                 let steps = st
                     .steps
-                    .unwrap_or_else(|| (st.duration.unwrap_or(0.0) / dt).ceil() as u64);
+                    .unwrap_or_else(|| (st.duration.unwrap_or(0.0) / dt_run).ceil() as u64);
                 let what = match st.duration {
                     Some(d) => format!("run {d} s (~{steps} steps)"),
                     None => format!("run {steps} steps"),
                 };
                 (steps, steps, what)
             }
+        };
+        let (a, b, what) = if stored {
+            (0, 0, format!("{what} (in the stored bed: not run again)"))
+        } else {
+            (a, b, what)
         };
         // Saturating: a stage of 10^300 s or two of 2^63 steps wrapped the total (hostile pass D2).
         lo = lo.saturating_add(a);
@@ -278,22 +305,29 @@ pub fn check(args: &CheckArgs) -> Result<(), CliError> {
         };
         println!("  stage:      {}: {what}{motions}{changes}{bonds}", st.name);
     }
-    let (backend, precision) = (s.simulation.backend.name(), s.simulation.precision.name());
     if let Some(bed) = granular::run::describe_bed(&s, &file, backend, precision)? {
         println!("  bed:        {bed}");
     }
     println!("  steps:      {lo} to {hi} (settle stages end at equilibrium)");
     if !args.no_timing && n > 0 {
+        let (timed, on) = match bed_stepper.as_mut() {
+            Some(b) => (b, "the stored bed"),
+            None => (
+                &mut cpu,
+                "the generated sample; a settled, denser bed with more contacts runs up to a few times slower",
+            ),
+        };
         let t0 = Instant::now();
         let probe = 20u64;
-        cpu.step(probe)
+        timed
+            .step(probe)
             .map_err(|e| CliError::Run(format!("{file}: {e}")))?;
         let per_step = t0.elapsed().as_secs_f64() / probe as f64;
         println!(
-            "  run time:   ~{:.0} s to ~{:.0} s on {} ({:.2} ms/step timed on the generated sample; a settled, denser bed with more contacts runs up to a few times slower)",
+            "  run time:   ~{:.0} s to ~{:.0} s on {} ({:.2} ms/step timed on {on})",
             per_step * lo as f64,
             per_step * hi as f64,
-            cpu.device(),
+            timed.device(),
             per_step * 1e3,
         );
     }

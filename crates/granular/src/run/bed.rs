@@ -341,13 +341,12 @@ pub fn describe_bed(
     };
     let plan = plan(s, spec, file, backend, precision)?;
     let after = &s.stages[plan.after].name;
-    if !Path::new(&plan.path).exists() {
+    let Some((_, state)) = stored_bed(s, file, backend, precision)? else {
         return Ok(Some(format!(
             "{} (not stored yet: the first run stores it at the end of stage \"{after}\")",
             plan.path
         )));
-    }
-    let (_, state) = read_matching_bed(s, &plan)?;
+    };
     Ok(Some(format!(
         "{} (stored: {} bodies at step {}, t = {:.4} s; runs start there, at stage \"{}\")",
         plan.path,
@@ -356,4 +355,23 @@ pub fn describe_bed(
         state.time,
         s.stages[plan.after + 1].name
     )))
+}
+
+/// The stored bed a run of `s` would start from (the index of the stage it ends, and its
+/// state), or None without a `[bed]` or before the first run stores it.
+pub fn stored_bed(
+    s: &Scenario,
+    file: &str,
+    backend: &str,
+    precision: &str,
+) -> Result<Option<(usize, State)>, Error> {
+    let Some(spec) = &s.bed else {
+        return Ok(None);
+    };
+    let plan = plan(s, spec, file, backend, precision)?;
+    if !Path::new(&plan.path).exists() {
+        return Ok(None);
+    }
+    let (_, state) = read_matching_bed(s, &plan)?;
+    Ok(Some((plan.after, state)))
 }

@@ -14,7 +14,7 @@ mod loads;
 mod progress;
 mod stages;
 
-pub use bed::{bed_key, describe_bed, BedPlan, BedStatus, BED_MAGIC};
+pub use bed::{bed_key, describe_bed, stored_bed, BedPlan, BedStatus, BED_MAGIC};
 pub use checkpoint::{read_checkpoint, write_checkpoint, CHECKPOINT_FILE};
 pub use loads::{apply_side_friction, remove_excess};
 pub use progress::{text_hash, Progress, RemovalLog, StageLog};
