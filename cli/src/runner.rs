@@ -305,7 +305,9 @@ pub fn check(args: &CheckArgs) -> Result<(), CliError> {
         };
         println!("  stage:      {}: {what}{motions}{changes}{bonds}", st.name);
     }
-    if let Some(bed) = granular::run::describe_bed(&s, &file, backend, precision)? {
+    // The bed read once, above: described from the same state.
+    let stored = bed.as_ref().map(|(_, state)| state);
+    if let Some(bed) = granular::run::describe_bed(&s, &file, backend, precision, stored)? {
         println!("  bed:        {bed}");
     }
     println!("  steps:      {lo} to {hi} (settle stages end at equilibrium)");

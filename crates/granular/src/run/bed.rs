@@ -328,20 +328,21 @@ fn graft_walls(state: &mut State, fresh: &State, in_bed: &[String]) -> Result<()
     Ok(())
 }
 
-/// What `granular check` says of a scenario's bed: where it is and whether runs start from it;
-/// an error where a run would refuse it.
+/// What `granular check` says of a scenario's bed: where it is and whether runs start from it
+/// (`stored`: the bed [`stored_bed`] read, which refuses one a run would refuse).
 pub fn describe_bed(
     s: &Scenario,
     file: &str,
     backend: &str,
     precision: &str,
+    stored: Option<&State>,
 ) -> Result<Option<String>, Error> {
     let Some(spec) = &s.bed else {
         return Ok(None);
     };
     let plan = plan(s, spec, file, backend, precision)?;
     let after = &s.stages[plan.after].name;
-    let Some((_, state)) = stored_bed(s, file, backend, precision)? else {
+    let Some(state) = stored else {
         return Ok(Some(format!(
             "{} (not stored yet: the first run stores it at the end of stage \"{after}\")",
             plan.path
