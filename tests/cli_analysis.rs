@@ -435,6 +435,61 @@ fn bucket_run_analyses_and_compares_with_app_g() {
     assert!(text(&o).contains("friction_bucket_material"));
 }
 
+/// Regression: the blade's rupture-line estimator ran on buckets too (a line from the tooth tip
+/// to the surface: 3 deg at beta 20, meaningless). A bucket's particle fields give the shear
+/// zones and the Dead Load Rupture Line instead, and say the blade's line is skipped.
+#[test]
+fn bucket_fields_give_the_dead_load_line_not_a_blades_rupture_line() {
+    let dir = scratch("analysis_bucket_fields");
+    let file = dir.join("bucket.toml");
+    let src = std::fs::read_to_string(root().join("tests/good/tiny_bucket.toml")).unwrap();
+    // The particle fields over the 8 mm drag: reset at 2 mm, 5 mm window.
+    std::fs::write(
+        &file,
+        src.replace(
+            "[output]",
+            "[analysis]\nreset_displacement = 0.002\nwindow = 0.005\n\n[output]\nframe_every = 500",
+        ),
+    )
+    .unwrap();
+    let out = dir.join("run");
+    run_scenario(file.to_str().unwrap(), &out);
+    let s = json(&out.join("analysis/summary.json"));
+    let skipped = s["skipped"].to_string();
+    assert!(
+        skipped.contains("rupture line ahead of the tool"),
+        "{skipped}"
+    );
+    assert!(!skipped.contains("shear zones"), "{skipped}");
+    let p = &s["particles"];
+    assert!(p.get("rupture").is_none(), "{p}");
+    assert!(!out.join("analysis/rupture.png").exists());
+    let zones = &p["shear_zones"];
+    let bodies: u64 = zones
+        .as_object()
+        .unwrap()
+        .values()
+        .map(|v| v.as_u64().unwrap())
+        .sum();
+    assert!(bodies > 0, "{zones}");
+    let dead = &p["dead_load_line"];
+    assert_eq!(dead["bodies"], zones["dead load"], "{p}");
+    let (_, rows) = read_csv(&out.join("analysis/dead_load_front.csv"));
+    assert_eq!(
+        rows.len() as u64,
+        dead["front_points"].as_u64().unwrap(),
+        "{dead}"
+    );
+    match dead["angle_to_bottom_deg"].as_f64() {
+        Some(a) => assert!(a > 0.0 && a < 180.0 && rows.len() >= 3, "{dead}"),
+        None => assert!(
+            rows.len() < 3 || dead["bodies"].as_u64().unwrap() < 30,
+            "{dead}"
+        ),
+    }
+    assert!(out.join("analysis/shear_zones.png").exists());
+}
+
 /// The mean of `blade.fx` over blade displacements in (lo, hi] [m] of a run's series.
 fn mean_draft(run: &Path, lo: f64, hi: f64) -> f64 {
     let series = run.join("series.csv");

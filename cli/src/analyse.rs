@@ -1286,228 +1286,224 @@ fn particle_fields(c: &mut Ctx, r: &Resolved, tool_body: usize) -> Result<Value,
         }),
     );
 
-    // The rupture line ahead of the tool's reference edge (blade tip / tooth tip) at the window end.
-    let (edge, front_x, depth) = match r.kind {
-        ToolKind::Blade => {
-            let b = c.inp.s.blades.iter().find(|b| b.name == r.tool).unwrap();
-            let g = scenario::blade_spec(b).geometry(b.tip_x, b.surface_y);
-            let cot = g.alpha.cos() / g.alpha.sin();
-            (
-                g.tip + d_end,
-                g.tip.x + d_end.x - (g.depth * cot).max(0.0),
-                Some(g.depth),
-            )
-        }
-        _ => {
-            let b = c.inp.s.buckets.iter().find(|b| b.name == r.tool).unwrap();
-            let g = scenario::bucket_spec(b).geometry(Vec2::new(b.arc_centre[0], b.arc_centre[1]));
-            let tip = g.world(g.tooth_tip()) + d_end;
-            (tip, tip.x, None)
-        }
-    };
-    // A blade's rupture line runs from the tip to the undisturbed surface (tip + h): the heap
-    // above it is not part of it.
-    let top = depth.map_or(bnds.3, |h| edge.y + h);
-    let search = fields::RuptureSearch {
-        threshold: r.spec.rupture_threshold,
-        min_y: edge.y,
-        min_x: front_x,
-        y_range: (edge.y, top),
-        bands: r.spec.rupture_bands,
-        min_neighbours: r.spec.rupture_min_neighbours,
-        neighbour_radius: 4.0 * g0.radius.iter().copied().fold(0.0, f64::max),
-        front_quantile: r.spec.rupture_front_quantile,
-    };
-    let line = fields::rupture_line(&g0, &p0, &p1, &search).map_err(|e| e.to_string())?;
-    let zone = fields::moving_zone_boundary(
-        &p0,
-        &map.iter().map(|q| q.total).collect::<Vec<_>>(),
-        r.spec.moving_zone_pdr,
-        &search,
-    )
-    .map_err(|e| e.to_string())?;
-    let p = c.path("rupture_zone_front.csv");
-    csv(
-        &p,
-        "x,y",
-        &zone
-            .front
-            .iter()
-            .map(|q| vec![e(q.x), e(q.y)])
-            .collect::<Vec<_>>(),
-    )?;
-    let p = c.path("rupture_marked.csv");
-    csv(
-        &p,
-        "x,y",
-        &line
-            .marked
-            .iter()
-            .map(|q| vec![e(q.x), e(q.y)])
-            .collect::<Vec<_>>(),
-    )?;
-    let p = c.path("rupture_front.csv");
-    csv(
-        &p,
-        "x,y",
-        &line
-            .front
-            .iter()
-            .map(|q| vec![e(q.x), e(q.y)])
-            .collect::<Vec<_>>(),
-    )?;
-    let mut layers = vec![
-        colour_disks(&|_| (225, 225, 225)),
-        Layer::Points(
-            line.marked
+    // The rupture line ahead of the blade's tip at the window end (Sec. 5.4). A bucket's is the
+    // Dead Load Rupture Line, with its shear zones below.
+    if r.kind != ToolKind::Blade {
+        c.skipped.push(
+            "rupture line ahead of the tool (a blade's, Sec. 5.4): a bucket's is the dead load's \
+             front (dead_load_line)"
+                .into(),
+        );
+    } else {
+        let b = c.inp.s.blades.iter().find(|b| b.name == r.tool).unwrap();
+        let g = scenario::blade_spec(b).geometry(b.tip_x, b.surface_y);
+        let cot = g.alpha.cos() / g.alpha.sin();
+        let (edge, front_x, depth) = (
+            g.tip + d_end,
+            g.tip.x + d_end.x - (g.depth * cot).max(0.0),
+            g.depth,
+        );
+        // The rupture line runs from the tip to the undisturbed surface (tip + h): the heap above it
+        // is not part of it.
+        let top = edge.y + depth;
+        let search = fields::RuptureSearch {
+            threshold: r.spec.rupture_threshold,
+            min_y: edge.y,
+            min_x: front_x,
+            y_range: (edge.y, top),
+            bands: r.spec.rupture_bands,
+            min_neighbours: r.spec.rupture_min_neighbours,
+            neighbour_radius: 4.0 * g0.radius.iter().copied().fold(0.0, f64::max),
+            front_quantile: r.spec.rupture_front_quantile,
+        };
+        let line = fields::rupture_line(&g0, &p0, &p1, &search).map_err(|e| e.to_string())?;
+        let zone = fields::moving_zone_boundary(
+            &p0,
+            &map.iter().map(|q| q.total).collect::<Vec<_>>(),
+            r.spec.moving_zone_pdr,
+            &search,
+        )
+        .map_err(|e| e.to_string())?;
+        let p = c.path("rupture_zone_front.csv");
+        csv(
+            &p,
+            "x,y",
+            &zone
+                .front
                 .iter()
-                .map(|q| (q.x, q.y, 2, (214, 39, 40)))
-                .collect(),
-        ),
-        Layer::Points(
-            line.front
+                .map(|q| vec![e(q.x), e(q.y)])
+                .collect::<Vec<_>>(),
+        )?;
+        let p = c.path("rupture_marked.csv");
+        csv(
+            &p,
+            "x,y",
+            &line
+                .marked
                 .iter()
-                .map(|q| (q.x, q.y, 4, (31, 119, 180)))
-                .collect(),
-        ),
-        walls_end.clone(),
-    ];
-    let theory = c.inp.s.compare.as_ref().map(|cmp| 45.0 - 0.5 * cmp.phi_deg);
-    // The theories' rupture lines for the blade's own alpha and delta: straight from the tip at
-    // their rupture angle (Coulomb's optimum wedge; the characteristics' chord from the tip to
-    // where the outermost slip line surfaces), each reaching the undisturbed surface h above it.
-    let theories: Vec<(&str, f64, (u8, u8, u8))> = match (r.kind, depth, c.inp.s.compare.as_ref()) {
-        (ToolKind::Blade, Some(h), Some(cmp)) => {
-            let b = c.inp.s.blades.iter().find(|b| b.name == r.tool).unwrap();
-            let p = crate::compare::soil_params(
-                c.inp.s,
-                b,
-                cmp.phi_deg,
-                cmp.delta_deg,
-                cmp.bulk_density,
-                h,
-            );
-            [
-                (
-                    "Coulomb",
-                    soil_mech::coulomb(&p).map(|w| w.force.rupture_angle_deg),
-                    (255, 127, 14),
-                ),
-                (
-                    "characteristics",
-                    soil_mech::characteristics(&p).map(|w| w.force.rupture_angle_deg),
-                    (148, 103, 189),
-                ),
-            ]
-            .into_iter()
-            .filter_map(|(name, angle, col)| angle.ok().flatten().map(|a| (name, a, col)))
-            .collect()
-        }
-        _ => Vec::new(),
-    };
-    let surfaces_ahead = |angle_deg: f64| depth.map(|h| h / angle_deg.to_radians().tan());
-    for (_, angle, col) in &theories {
-        if let Some(dx) = surfaces_ahead(*angle) {
-            let h = depth.unwrap();
+                .map(|q| vec![e(q.x), e(q.y)])
+                .collect::<Vec<_>>(),
+        )?;
+        let p = c.path("rupture_front.csv");
+        csv(
+            &p,
+            "x,y",
+            &line
+                .front
+                .iter()
+                .map(|q| vec![e(q.x), e(q.y)])
+                .collect::<Vec<_>>(),
+        )?;
+        let mut layers = vec![
+            colour_disks(&|_| (225, 225, 225)),
+            Layer::Points(
+                line.marked
+                    .iter()
+                    .map(|q| (q.x, q.y, 2, (214, 39, 40)))
+                    .collect(),
+            ),
+            Layer::Points(
+                line.front
+                    .iter()
+                    .map(|q| (q.x, q.y, 4, (31, 119, 180)))
+                    .collect(),
+            ),
+            walls_end.clone(),
+        ];
+        let theory = c.inp.s.compare.as_ref().map(|cmp| 45.0 - 0.5 * cmp.phi_deg);
+        // The theories' rupture lines for the blade's own alpha and delta: straight from the tip at
+        // their rupture angle (Coulomb's optimum wedge; the characteristics' chord from the tip to
+        // where the outermost slip line surfaces), each reaching the undisturbed surface h above it.
+        let theories: Vec<(&str, f64, (u8, u8, u8))> = match c.inp.s.compare.as_ref() {
+            Some(cmp) => {
+                let p = crate::compare::soil_params(
+                    c.inp.s,
+                    b,
+                    cmp.phi_deg,
+                    cmp.delta_deg,
+                    cmp.bulk_density,
+                    depth,
+                );
+                [
+                    (
+                        "Coulomb",
+                        soil_mech::coulomb(&p).map(|w| w.force.rupture_angle_deg),
+                        (255, 127, 14),
+                    ),
+                    (
+                        "characteristics",
+                        soil_mech::characteristics(&p).map(|w| w.force.rupture_angle_deg),
+                        (148, 103, 189),
+                    ),
+                ]
+                .into_iter()
+                .filter_map(|(name, angle, col)| angle.ok().flatten().map(|a| (name, a, col)))
+                .collect()
+            }
+            _ => Vec::new(),
+        };
+        let surfaces_ahead = |angle_deg: f64| depth / angle_deg.to_radians().tan();
+        for (_, angle, col) in &theories {
+            let dx = surfaces_ahead(*angle);
             layers.push(Layer::Segments(vec![(
                 edge.x,
                 edge.y,
                 edge.x + dx,
-                edge.y + h,
+                edge.y + depth,
                 2,
                 *col,
             )]));
         }
-    }
-    layers.push(Layer::Points(
-        zone.front
-            .iter()
-            .map(|q| (q.x, q.y, 4, (44, 160, 44)))
-            .collect(),
-    ));
-    for (l, col) in [(&line, (0, 0, 0)), (&zone, (44, 160, 44))] {
-        if let Some(f) = &l.fit {
-            let (a, b) = (l.front.first().unwrap(), l.front.last().unwrap());
-            let t0 = (a - f.point).dot(&f.direction);
-            let t1 = (b - f.point).dot(&f.direction);
-            let (q0, q1) = (f.point + t0 * f.direction, f.point + t1 * f.direction);
-            layers.push(Layer::Segments(vec![(q0.x, q0.y, q1.x, q1.y, 3, col)]));
+        layers.push(Layer::Points(
+            zone.front
+                .iter()
+                .map(|q| (q.x, q.y, 4, (44, 160, 44)))
+                .collect(),
+        ));
+        for (l, col) in [(&line, (0, 0, 0)), (&zone, (44, 160, 44))] {
+            if let Some(f) = &l.fit {
+                let (a, b) = (l.front.first().unwrap(), l.front.last().unwrap());
+                let t0 = (a - f.point).dot(&f.direction);
+                let t1 = (b - f.point).dot(&f.direction);
+                let (q0, q1) = (f.point + t0 * f.direction, f.point + t1 * f.direction);
+                layers.push(Layer::Segments(vec![(q0.x, q0.y, q1.x, q1.y, 3, col)]));
+            }
         }
-    }
-    let p = c.path("rupture.png");
-    scene_plot(
-        &p,
-        &format!(
-            "Rupture line: pairs separated by >= {} % {}; PDR >= {} boundary {}",
-            r.spec.rupture_threshold * 100.0,
-            line.fit.map_or("- (no line)".to_string(), |f| format!(
-                "{:.1} deg",
-                f.angle_deg
-            )),
-            r.spec.moving_zone_pdr,
-            zone.fit.map_or("- (no line)".to_string(), |f| format!(
-                "{:.1} deg",
-                f.angle_deg
-            ))
-        ),
-        bnds,
-        &layers,
-        &[
-            ("separated pairs".into(), (214, 39, 40)),
-            (
-                "front of the separated pairs, fitted (black)".into(),
-                (31, 119, 180),
+        let p = c.path("rupture.png");
+        scene_plot(
+            &p,
+            &format!(
+                "Rupture line: pairs separated by >= {} % {}; PDR >= {} boundary {}",
+                r.spec.rupture_threshold * 100.0,
+                line.fit.map_or("- (no line)".to_string(), |f| format!(
+                    "{:.1} deg",
+                    f.angle_deg
+                )),
+                r.spec.moving_zone_pdr,
+                zone.fit.map_or("- (no line)".to_string(), |f| format!(
+                    "{:.1} deg",
+                    f.angle_deg
+                ))
             ),
-            (
-                format!("front of PDR >= {}, fitted", r.spec.moving_zone_pdr),
-                (44, 160, 44),
-            ),
-        ]
-        .into_iter()
-        .chain(
-            theories
-                .iter()
-                .map(|(name, angle, col)| (format!("{name}: {angle:.1} deg from the tip"), *col)),
+            bnds,
+            &layers,
+            &[
+                ("separated pairs".into(), (214, 39, 40)),
+                (
+                    "front of the separated pairs, fitted (black)".into(),
+                    (31, 119, 180),
+                ),
+                (
+                    format!("front of PDR >= {}, fitted", r.spec.moving_zone_pdr),
+                    (44, 160, 44),
+                ),
+            ]
+            .into_iter()
+            .chain(
+                theories.iter().map(|(name, angle, col)| {
+                    (format!("{name}: {angle:.1} deg from the tip"), *col)
+                }),
+            )
+            .collect::<Vec<_>>(),
         )
-        .collect::<Vec<_>>(),
-    )
-    .map_err(plot_err)?;
-    out.insert(
-        "rupture".into(),
-        json!({
-            "threshold": r.spec.rupture_threshold,
-            "min_neighbours": r.spec.rupture_min_neighbours,
-            "front_quantile": r.spec.rupture_front_quantile,
-            "y_range_m": [search.y_range.0, search.y_range.1],
-            "marked_pairs": line.marked.len(),
-            "front_points": line.front.len(),
-            "angle_deg": line.fit.map(|f| f.angle_deg),
-            "rms_m": line.fit.map(|f| f.rms),
-            "distance_ahead_at_surface_m": line.front.last().map(|q| q.x - front_x),
-            "theory_45_minus_phi_over_2_deg": theory,
-            "theories": theories
-                .iter()
-                .map(|(name, angle, _)| {
-                    (
-                        name.to_string(),
-                        json!({
-                            "angle_deg": angle,
-                            "surfaces_ahead_of_tip_m": surfaces_ahead(*angle),
-                        }),
-                    )
-                })
-                .collect::<serde_json::Map<_, _>>(),
-            "tip_m": [edge.x, edge.y],
-            "moving_zone": {
-                "pdr_limit": r.spec.moving_zone_pdr,
-                "front_points": zone.front.len(),
-                "angle_deg": zone.fit.map(|f| f.angle_deg),
-                "rms_m": zone.fit.map(|f| f.rms),
-                "distance_ahead_at_surface_m": zone.front.last().map(|q| q.x - front_x),
-            },
-            "depth_m": depth,
-        }),
-    );
+        .map_err(plot_err)?;
+        out.insert(
+            "rupture".into(),
+            json!({
+                "threshold": r.spec.rupture_threshold,
+                "min_neighbours": r.spec.rupture_min_neighbours,
+                "front_quantile": r.spec.rupture_front_quantile,
+                "y_range_m": [search.y_range.0, search.y_range.1],
+                "marked_pairs": line.marked.len(),
+                "front_points": line.front.len(),
+                "angle_deg": line.fit.map(|f| f.angle_deg),
+                "rms_m": line.fit.map(|f| f.rms),
+                "distance_ahead_at_surface_m": line.front.last().map(|q| q.x - front_x),
+                "theory_45_minus_phi_over_2_deg": theory,
+                "theories": theories
+                    .iter()
+                    .map(|(name, angle, _)| {
+                        (
+                            name.to_string(),
+                            json!({
+                                "angle_deg": angle,
+                                "surfaces_ahead_of_tip_m": surfaces_ahead(*angle),
+                            }),
+                        )
+                    })
+                    .collect::<serde_json::Map<_, _>>(),
+                "tip_m": [edge.x, edge.y],
+                "moving_zone": {
+                    "pdr_limit": r.spec.moving_zone_pdr,
+                    "front_points": zone.front.len(),
+                    "angle_deg": zone.fit.map(|f| f.angle_deg),
+                    "rms_m": zone.fit.map(|f| f.rms),
+                    "distance_ahead_at_surface_m": zone.front.last().map(|q| q.x - front_x),
+                },
+                "depth_m": depth,
+            }),
+        );
+    }
 
     // Velocity field of the tracers over the window.
     let dt = end.frame.time - reset.frame.time;
@@ -1594,13 +1590,50 @@ fn particle_fields(c: &mut Ctx, r: &Resolved, tool_body: usize) -> Result<Value,
             .collect();
         let p = c.path("shear_zones.csv");
         csv(&p, "body,x,y,zone", &data)?;
+        // The Dead Load Rupture Line: the dead load's front in 10 bands above the floor, at the
+        // rupture line's front quantile; no line from fewer than 30 grains.
+        let dead =
+            fields::dead_load_line(&p1, &zones, &g_end, 10, r.spec.rupture_front_quantile, 30)
+                .map_err(|e| e.to_string())?;
+        let p = c.path("dead_load_front.csv");
+        csv(
+            &p,
+            "x_local,y_local",
+            &dead
+                .front
+                .iter()
+                .map(|q| vec![e(q.x), e(q.y)])
+                .collect::<Vec<_>>(),
+        )?;
         let colour = |z: ShearZone| palette(ShearZone::ALL.iter().position(|q| *q == z).unwrap());
+        let mut layers = vec![colour_disks(&|b| colour(zones[b])), walls_end];
+        if let Some(f) = &dead.fit {
+            let (a, b) = (dead.front.first().unwrap(), dead.front.last().unwrap());
+            let (q0, q1) = (
+                g_end.world(f.point + (a - f.point).dot(&f.direction) * f.direction),
+                g_end.world(f.point + (b - f.point).dot(&f.direction) * f.direction),
+            );
+            layers.push(Layer::Segments(vec![(
+                q0.x,
+                q0.y,
+                q1.x,
+                q1.y,
+                3,
+                (0, 0, 0),
+            )]));
+        }
         let p = c.path("shear_zones.png");
         scene_plot(
             &p,
-            "Shear Zone Theory regimes over the window (Sec. 6.3)",
+            &format!(
+                "Shear Zone Theory regimes over the window (Sec. 6.3); dead load rupture line {}",
+                dead.angle_to_bottom_deg
+                    .map_or("- (no line)".to_string(), |a| format!(
+                        "{a:.1} deg to the bottom"
+                    ))
+            ),
             bnds,
-            &[colour_disks(&|b| colour(zones[b])), walls_end],
+            &layers,
             &ShearZone::ALL
                 .iter()
                 .map(|z| (z.name().to_string(), colour(*z)))
@@ -1617,6 +1650,16 @@ fn particle_fields(c: &mut Ctx, r: &Resolved, tool_body: usize) -> Result<Value,
             })
             .collect();
         out.insert("shear_zones".into(), Value::Object(counts));
+        out.insert(
+            "dead_load_line".into(),
+            json!({
+                "bodies": dead.bodies,
+                "front_points": dead.front.len(),
+                "front_quantile": r.spec.rupture_front_quantile,
+                "angle_to_bottom_deg": dead.angle_to_bottom_deg,
+                "rms_m": dead.fit.map(|f| f.rms),
+            }),
+        );
     }
     Ok(Value::Object(out))
 }

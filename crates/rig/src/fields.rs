@@ -563,6 +563,86 @@ pub fn shear_zones(
         .collect())
 }
 
+/// The Dead Load Rupture Line (Sec. 6.3, Fig. 6.19): the front of the dead load, the wedge of
+/// material moving with the bucket at its back, against the material shearing over it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DeadLoadLine {
+    /// Dead-load bodies inside the bucket.
+    pub bodies: usize,
+    /// The front, bucket-local (x'y'): in each band of y' above the floor, the dead-load body at
+    /// `quantile` of the band's x' (towards the tooth).
+    pub front: Vec<Vec2>,
+    /// Straight line fitted to the front (bucket-local).
+    pub fit: Option<LineFit>,
+    /// The line's angle to the bucket's bottom plate, measured inside the wedge (from the floor
+    /// towards the back plate) [deg]: the thesis's 30-34 deg in DEM, 23-26 +/- 4 measured.
+    pub angle_to_bottom_deg: Option<Real>,
+}
+
+/// The Dead Load Rupture Line of the regimes `zones` (one per body, as [`shear_zones`] gives
+/// them) at the bodies' material points `points`, with the bucket at `geometry`: the dead-load
+/// bodies' front in `bands` bands of y' from the floor (-Ri) to the highest dead-load body, at
+/// `quantile` of each band's x'. None of the line (`fit` None) with fewer than `min_bodies`
+/// dead-load bodies or fewer than three bands holding one: a dead load of a few grains has no
+/// front.
+pub fn dead_load_line(
+    points: &[Vec2],
+    zones: &[ShearZone],
+    geometry: &BucketGeometry,
+    bands: usize,
+    quantile: Real,
+    min_bodies: usize,
+) -> Result<DeadLoadLine> {
+    if zones.len() != points.len() {
+        return Err(RigError::invalid(
+            "dead_load.zones",
+            zones.len(),
+            format!("one per body ({})", points.len()),
+        ));
+    }
+    if bands == 0 || !(0.0..=1.0).contains(&quantile) {
+        return Err(RigError::invalid(
+            "dead_load.bands",
+            format!("{bands} bands at quantile {quantile}"),
+            "at least one band and 0 <= quantile <= 1",
+        ));
+    }
+    let local: Vec<Vec2> = points
+        .iter()
+        .zip(zones)
+        .filter(|(_, z)| **z == ShearZone::DeadLoad)
+        .map(|(p, _)| geometry.local(*p))
+        .collect();
+    let floor = -geometry.spec.inner_radius;
+    let top = local.iter().map(|p| p.y).fold(floor, Real::max);
+    let front = if local.len() >= min_bodies && top > floor {
+        // The top band's upper edge just above the highest body, so that it is counted.
+        front_quantile_along_x(&local, floor, top + 1e-9 * (top - floor), bands, quantile)
+    } else {
+        Vec::new()
+    };
+    let fit = if front.len() >= 3 {
+        fit_line(&front)
+    } else {
+        None
+    };
+    // `fit_line`'s angle is to +x' (towards the tooth) in (-90, 90]; the wedge lies behind the
+    // front, so the angle inside it is measured from -x'.
+    let angle_to_bottom_deg = fit.map(|f| {
+        if f.angle_deg <= 0.0 {
+            -f.angle_deg
+        } else {
+            180.0 - f.angle_deg
+        }
+    });
+    Ok(DeadLoadLine {
+        bodies: local.len(),
+        front,
+        fit,
+        angle_to_bottom_deg,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -799,5 +879,65 @@ mod tests {
         }
         assert_eq!(ShearZone::ALL.len(), 6);
         assert_eq!(ShearZone::DeadLoad.name(), "dead load");
+    }
+
+    #[test]
+    fn dead_load_line_recovers_the_wedge_angle() {
+        // A lattice of bodies inside the bucket (2 mm spacing), the dead load the wedge behind a
+        // line rising from the floor at x'0 towards the back at 32 deg; the rest flowing over it.
+        let g = BucketSpec::default().geometry(Vec2::new(0.4, 0.3));
+        let ri = g.spec.inner_radius;
+        let (x0, theta) = (0.08, 32.0_f64.to_radians());
+        let (mut points, mut zones) = (Vec::new(), Vec::new());
+        for i in 0..110 {
+            for j in 0..110 {
+                let local = Vec2::new(-ri + 1e-3 + 2e-3 * i as Real, -ri + 1e-3 + 2e-3 * j as Real);
+                let Some((lo, hi)) = g.inner_interval(local.x) else {
+                    continue;
+                };
+                if local.y < lo || local.y > hi {
+                    continue;
+                }
+                points.push(g.world(local));
+                let behind = local.x < x0 - (local.y + ri) / theta.tan();
+                zones.push(if behind {
+                    ShearZone::DeadLoad
+                } else {
+                    ShearZone::ActiveFlowZone
+                });
+            }
+        }
+        let line = dead_load_line(&points, &zones, &g, 10, 1.0, 20).unwrap();
+        assert_eq!(
+            line.bodies,
+            zones.iter().filter(|z| **z == ShearZone::DeadLoad).count()
+        );
+        assert_eq!(line.front.len(), 10);
+        // The lattice's 2 mm steps over a front ~60 mm high: within 1 deg.
+        let a = line.angle_to_bottom_deg.unwrap();
+        assert!((a - 32.0).abs() < 1.0, "{a}");
+        // Mirrored (the front rising towards the tooth): the angle inside the wedge is obtuse.
+        let ahead: Vec<ShearZone> = points
+            .iter()
+            .map(|p| {
+                let l = g.local(*p);
+                if l.x > x0 + (l.y + ri) / theta.tan() {
+                    ShearZone::DeadLoad
+                } else {
+                    ShearZone::Disturbed
+                }
+            })
+            .collect();
+        let a = dead_load_line(&points, &ahead, &g, 10, 0.0, 20)
+            .unwrap()
+            .angle_to_bottom_deg
+            .unwrap();
+        assert!((a - 148.0).abs() < 1.0, "{a}");
+        // A dead load of fewer bodies than asked for has no line; bad arguments are errors.
+        let few = dead_load_line(&points, &zones, &g, 10, 1.0, zones.len()).unwrap();
+        assert!(few.front.is_empty() && few.fit.is_none() && few.angle_to_bottom_deg.is_none());
+        assert!(dead_load_line(&points, &zones[1..], &g, 10, 1.0, 20).is_err());
+        assert!(dead_load_line(&points, &zones, &g, 0, 1.0, 20).is_err());
+        assert!(dead_load_line(&points, &zones, &g, 10, 1.5, 20).is_err());
     }
 }

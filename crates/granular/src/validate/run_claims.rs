@@ -431,6 +431,44 @@ fn bucket_claims(src: &Sources, out: &mut Vec<Claim>) {
         )
         .judge(analysed(&open(src, b20), "energy/shares/body", 100.0)),
     );
+    // The Dead Load Rupture Line: the front of the dead load at the analysis window.
+    for case in ["bucket_corn_b0_w138p3", b10, b20] {
+        let m = (|| {
+            let run = open(src, case)?;
+            let bodies = run
+                .analysed("particles/dead_load_line/bodies")
+                .map_err(|e| {
+                    format!(
+                        "{e} (an analysis of an older version: granular analyse {})",
+                        run.name()
+                    )
+                })?;
+            let angle = run.analysed("particles/dead_load_line/angle_to_bottom_deg").map_err(|_| {
+                format!(
+                    "{}: no dead load front at the analysis window ({bodies} dead-load grains; a line needs 30)",
+                    run.name()
+                )
+            })?;
+            Ok((
+                angle,
+                format!(
+                    "{}/analysis/summary.json: particles.dead_load_line.angle_to_bottom_deg ({bodies} dead-load grains)",
+                    run.name()
+                ),
+            ))
+        })();
+        out.push(
+            Spec::new(
+                BUCKET,
+                format!("{case}: the Dead Load Rupture Line's angle to the bucket's bottom"),
+                "Sec. 6.3",
+                Expect::Band([30.0, 34.0]),
+                "deg",
+            )
+            .tolerance_of("the thesis's DEM range; its experiments 23-26 +/- 4")
+            .judge(m),
+        );
+    }
     // The bucket velocity ratio falls as the rig tilts.
     let cases = ["bucket_corn_b0_w138p3", b10, b20];
     let m = (|| {
