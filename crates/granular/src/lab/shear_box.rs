@@ -84,7 +84,9 @@ pub fn scenario(m: &LabMaterial, sigma: f64, steel: bool, porosity: f64) -> Stri
     let lid_y = rain_lo + rain_h + len;
     let top = lid_y + 2.0 * len;
     let flange = b.displacement + 2.0 * len;
-    let approach = (lid_y - plane - material_h) / APPROACH_SPEED;
+    // The lid falls with the grains to the material's nominal top (rain_lo + material_h), then
+    // seats at the test's speed limit.
+    let approach = (lid_y - rain_lo - material_h) / APPROACH_SPEED;
     let lower = if steel {
         format!(
             "[[walls]]\nname = \"lower\"\n  [[walls.elements]]\n  type = \"segment\"\n  part = \"plate\"\n  material = \"steel\"\n  start = [{:?}, 0.0]\n  end = [{:?}, 0.0]\n\n",
@@ -324,5 +326,37 @@ mod tests {
         assert_eq!(one.secant_scatter_deg, 0.0);
         assert!((one.friction_angle_deg - 25.0).abs() < 1e-9);
         assert!(one.cohesion.abs() < 1e-9);
+    }
+
+    /// Regression: the grain-on-grain lid's fast approach aimed at the shear plane plus the
+    /// material's height, half the sample above its top, so the lid crept the rest at the
+    /// seating speed (wheat: 92,000 of a test's 290,000 steps). It now ends its fall at the
+    /// nominal top on both variants.
+    #[test]
+    fn the_lid_falls_to_the_samples_nominal_top() {
+        let text = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../materials/wheat.toml"
+        ))
+        .unwrap();
+        let m = crate::lab::material::parse("wheat.toml", &text).unwrap();
+        let b = &m.shear_box;
+        for steel in [false, true] {
+            let src = scenario(&m, 2000.0, steel, 0.17);
+            let s = crate::scenario::parse("shear.toml", &src).unwrap();
+            let lid = s.walls.iter().find(|w| w.name == "lid").unwrap();
+            let lid_y = lid.position[1];
+            let fall = s.stages[0].duration.unwrap();
+            let top = if steel {
+                0.5 * m.grain_size().min_radius + 0.5 * b.height
+            } else {
+                b.height
+            };
+            let end = lid_y - APPROACH_SPEED * fall;
+            assert!(
+                (end - top).abs() < 1e-9,
+                "steel {steel}: lid ends its fall at {end}, top {top}"
+            );
+        }
     }
 }
