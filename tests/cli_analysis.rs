@@ -15,7 +15,7 @@
 
 use crate::cli_common::*;
 use serde_json::Value;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
     let t = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
@@ -304,21 +304,25 @@ fn side_panel_friction_takes_work_out_of_the_cut_of_the_janssen_size() {
     assert!(-w < 0.05 * eb["boundary_work"].as_f64().unwrap());
 }
 
-#[test]
-fn bucket_run_analyses_and_compares_with_app_g() {
-    let dir = scratch("analysis_bucket");
+/// Runs `tests/good/tiny_bucket.toml` with `tables` put before its `[output]` (and a frame
+/// every 500 steps) in a scratch directory `name`; the run directory.
+fn run_tiny_bucket(name: &str, tables: &str) -> PathBuf {
+    let dir = scratch(name);
     let file = dir.join("bucket.toml");
     let src = std::fs::read_to_string(root().join("tests/good/tiny_bucket.toml")).unwrap();
-    std::fs::write(
-        &file,
-        src.replace(
-            "[output]",
-            "[compare]\nphi_deg = 23.6\ndelta_deg = 14.3\nbulk_density = 778.0\n\n[output]\nframe_every = 500",
-        ),
-    )
-    .unwrap();
+    let output = format!("{tables}[output]\nframe_every = 500");
+    std::fs::write(&file, src.replace("[output]", &output)).unwrap();
     let out = dir.join("run");
     run_scenario(file.to_str().unwrap(), &out);
+    out
+}
+
+#[test]
+fn bucket_run_analyses_and_compares_with_app_g() {
+    let out = run_tiny_bucket(
+        "analysis_bucket",
+        "[compare]\nphi_deg = 23.6\ndelta_deg = 14.3\nbulk_density = 778.0\n\n",
+    );
     let s = json(&out.join("analysis/summary.json"));
     assert_eq!(s["kind"], "bucket");
     // 8 mm of drag: too short for the particle fields (reset at 150 mm), and it says so.
@@ -440,20 +444,11 @@ fn bucket_run_analyses_and_compares_with_app_g() {
 /// zones and the Dead Load Rupture Line instead, and say the blade's line is skipped.
 #[test]
 fn bucket_fields_give_the_dead_load_line_not_a_blades_rupture_line() {
-    let dir = scratch("analysis_bucket_fields");
-    let file = dir.join("bucket.toml");
-    let src = std::fs::read_to_string(root().join("tests/good/tiny_bucket.toml")).unwrap();
     // The particle fields over the 8 mm drag: reset at 2 mm, 5 mm window.
-    std::fs::write(
-        &file,
-        src.replace(
-            "[output]",
-            "[analysis]\nreset_displacement = 0.002\nwindow = 0.005\n\n[output]\nframe_every = 500",
-        ),
-    )
-    .unwrap();
-    let out = dir.join("run");
-    run_scenario(file.to_str().unwrap(), &out);
+    let out = run_tiny_bucket(
+        "analysis_bucket_fields",
+        "[analysis]\nreset_displacement = 0.002\nwindow = 0.005\n\n",
+    );
     let s = json(&out.join("analysis/summary.json"));
     let skipped = s["skipped"].to_string();
     assert!(

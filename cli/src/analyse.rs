@@ -1303,8 +1303,8 @@ fn particle_fields(c: &mut Ctx, r: &Resolved, tool_body: usize) -> Result<Value,
             g.tip.x + d_end.x - (g.depth * cot).max(0.0),
             g.depth,
         );
-        // The rupture line runs from the tip to the undisturbed surface (tip + h): the heap above it
-        // is not part of it.
+        // The rupture line runs from the tip to the undisturbed surface (tip + h): the heap
+        // above it is not part of it.
         let top = edge.y + depth;
         let search = fields::RuptureSearch {
             threshold: r.spec.rupture_threshold,
@@ -1371,9 +1371,10 @@ fn particle_fields(c: &mut Ctx, r: &Resolved, tool_body: usize) -> Result<Value,
             walls_end.clone(),
         ];
         let theory = c.inp.s.compare.as_ref().map(|cmp| 45.0 - 0.5 * cmp.phi_deg);
-        // The theories' rupture lines for the blade's own alpha and delta: straight from the tip at
-        // their rupture angle (Coulomb's optimum wedge; the characteristics' chord from the tip to
-        // where the outermost slip line surfaces), each reaching the undisturbed surface h above it.
+        // The theories' rupture lines for the blade's own alpha and delta: straight from the tip
+        // at their rupture angle (Coulomb's optimum wedge; the characteristics' chord from the
+        // tip to where the outermost slip line surfaces), each reaching the undisturbed surface
+        // h above it.
         let theories: Vec<(&str, f64, (u8, u8, u8))> = match c.inp.s.compare.as_ref() {
             Some(cmp) => {
                 let p = crate::compare::soil_params(
