@@ -1,8 +1,8 @@
 //! Particle-scale analyses on plain arrays, as a run's frames hold them (pebble centres, radii,
 //! the body of each pebble, contact lists): displacement-ratio maps (total and y, Sec. 5.4 and
 //! 6.3), the relative-displacement rupture line (the 2 % rule) and its angle, velocity fields from
-//! tracer particles, force chains, and the Shear Zone Theory regimes of the bucket (Sec. 6.3,
-//! Fig. 6.19).
+//! tracer particles, force chains, and the Shear Zone Theory regimes of the bucket with its
+//! dead load's rupture line (Sec. 6.3, Fig. 6.19).
 //!
 //! Bodies are followed by a material point: the area-weighted centroid of their pebbles (a
 //! disk's centre; for a clump a point fixed in it), so displacements are those of the grain.
@@ -582,9 +582,8 @@ pub struct DeadLoadLine {
 /// The Dead Load Rupture Line of the regimes `zones` (one per body, as [`shear_zones`] gives
 /// them) at the bodies' material points `points`, with the bucket at `geometry`: the dead-load
 /// bodies' front in `bands` bands of y' from the floor (-Ri) to the highest dead-load body, at
-/// `quantile` of each band's x'. None of the line (`fit` None) with fewer than `min_bodies`
-/// dead-load bodies or fewer than three bands holding one: a dead load of a few grains has no
-/// front.
+/// `quantile` of each band's x'. No line (`fit` None) with fewer than `min_bodies` dead-load
+/// bodies or fewer than three bands holding one: a dead load of a few grains has no front.
 pub fn dead_load_line(
     points: &[Vec2],
     zones: &[ShearZone],
