@@ -83,6 +83,12 @@ fn csv(path: &Path, header: &str, rows: &[Vec<String>]) -> Result<(), String> {
     output::write_file(path, s.as_bytes())
 }
 
+/// Writes points as a two-column CSV (`header` names the columns).
+fn points_csv(path: &Path, header: &str, points: &[Vec2]) -> Result<(), String> {
+    let rows: Vec<Vec<String>> = points.iter().map(|q| vec![e(q.x), e(q.y)]).collect();
+    csv(path, header, &rows)
+}
+
 fn e(v: f64) -> String {
     if v.is_finite() {
         format!("{v:e}")
@@ -1325,35 +1331,11 @@ fn particle_fields(c: &mut Ctx, r: &Resolved, tool_body: usize) -> Result<Value,
         )
         .map_err(|e| e.to_string())?;
         let p = c.path("rupture_zone_front.csv");
-        csv(
-            &p,
-            "x,y",
-            &zone
-                .front
-                .iter()
-                .map(|q| vec![e(q.x), e(q.y)])
-                .collect::<Vec<_>>(),
-        )?;
+        points_csv(&p, "x,y", &zone.front)?;
         let p = c.path("rupture_marked.csv");
-        csv(
-            &p,
-            "x,y",
-            &line
-                .marked
-                .iter()
-                .map(|q| vec![e(q.x), e(q.y)])
-                .collect::<Vec<_>>(),
-        )?;
+        points_csv(&p, "x,y", &line.marked)?;
         let p = c.path("rupture_front.csv");
-        csv(
-            &p,
-            "x,y",
-            &line
-                .front
-                .iter()
-                .map(|q| vec![e(q.x), e(q.y)])
-                .collect::<Vec<_>>(),
-        )?;
+        points_csv(&p, "x,y", &line.front)?;
         let mut layers = vec![
             colour_disks(&|_| (225, 225, 225)),
             Layer::Points(
@@ -1597,15 +1579,7 @@ fn particle_fields(c: &mut Ctx, r: &Resolved, tool_body: usize) -> Result<Value,
             fields::dead_load_line(&p1, &zones, &g_end, 10, r.spec.rupture_front_quantile, 30)
                 .map_err(|e| e.to_string())?;
         let p = c.path("dead_load_front.csv");
-        csv(
-            &p,
-            "x_local,y_local",
-            &dead
-                .front
-                .iter()
-                .map(|q| vec![e(q.x), e(q.y)])
-                .collect::<Vec<_>>(),
-        )?;
+        points_csv(&p, "x_local,y_local", &dead.front)?;
         let colour = |z: ShearZone| palette(ShearZone::ALL.iter().position(|q| *q == z).unwrap());
         let mut layers = vec![colour_disks(&|b| colour(zones[b])), walls_end];
         if let Some(f) = &dead.fit {
